@@ -1,0 +1,35 @@
+# Workflow profile: run the workflow through SLURM with
+# snakemake-executor-plugin-slurm (pip install -e '.[slurm]').
+#
+#   snakemake --workflow-profile workflow/profiles/slurm [--config profile=tiny]
+#
+# Every rule that is not a `localrules:` rule becomes one sbatch job.
+# cpus_per_task is taken from the rule's `threads:` by the plugin
+# (sbatch --cpus-per-task=<threads>; the job sees SLURM_CPUS_PER_TASK), so the
+# numba thread count should come from {threads} in the rule.
+#
+# On a real cluster copy this directory and edit:
+#   slurm_partition  the partition (queue) name of your site
+#   slurm_account    uncomment and set if your site needs -A <account>
+#   runtime          wall-clock minutes; set per rule below (set-resources)
+#   mem_mb           memory per job in MB
+# The defaults here match the one-node test cluster of cluster/start_slurm.sh
+# (partition `debug`, 2 CPUs).
+executor: slurm
+jobs: 8
+latency-wait: 30
+rerun-incomplete: true
+printshellcmds: true
+default-resources:
+  slurm_partition: debug
+  # slurm_account: my_account
+  runtime: 30
+  mem_mb: 1000
+# Per-rule overrides, e.g. long simulation jobs:
+# set-resources:
+#   simulate:
+#     runtime: 1440
+#     mem_mb: 4000
+# First status check after this many seconds (plugin default 40; later checks
+# back off by +10 s up to 180 s while no job finishes).
+slurm-init-seconds-before-status-checks: 10
