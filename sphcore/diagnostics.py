@@ -1,0 +1,221 @@
+"""Diagnostics of particle snapshots (code units: G = 1, AU, Msun, yr/2pi).
+
+Gas: float64 arrays x, y, vx, vy, m (and sigma, h).  Bodies: arrays bx, by, bvx, bvy, bm of
+length 1 + n_planets, index 0 the star.
+"""
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "azimuthal_profile",
+    "azimuthal_profile_sph",
+    "bin_centres",
+    "kernel_m4_2d",
+    "sigma_map",
+    "OrbitalElements",
+    "orbital_elements",
+    "disc_mass",
+    "angular_momentum",
+    "linear_momentum",
+    "mass_budget",
+]
+
+
+# ----------------------------------------------------------------------------- profiles
+def _radii(x, y, centre):
+    return np.hypot(np.asarray(x, dtype=np.float64) - centre[0],
+                    np.asarray(y, dtype=np.float64) - centre[1])
+
+
+def bin_centres(r_edges):
+    """Arithmetic bin centres (r_k + r_{k+1}) / 2 of a set of radial bin edges."""
+    r_edges = np.asarray(r_edges, dtype=np.float64)
+    return 0.5 * (r_edges[1:] + r_edges[:-1])
+
+
+def azimuthal_profile(x, y, m, r_edges, centre=(0.0, 0.0)):
+    """Mass-binned azimuthally averaged surface density
+
+        Sigma_k = (sum of m_j with r_k <= |r_j - centre| < r_{k+1}) / (pi (r_{k+1}^2 - r_k^2))
+
+    Exactly mass conserving: sum_k Sigma_k * area_k equals the particle mass inside
+    [r_edges[0], r_edges[-1]] (the last edge is inclusive, as np.histogram).  Noise is
+    Poisson-like in the particle count per bin.  `centre` is the star position (use the
+    star's instantaneous position in an inertial frame).  Returns Sigma, length len(r_edges)-1.
+    """
+    r_edges = np.asarray(r_edges, dtype=np.float64)
+    mass, _ = np.histogram(_radii(x, y, centre), bins=r_edges,
+                           weights=np.asarray(m, dtype=np.float64))
+    return mass / (np.pi * (r_edges[1:] ** 2 - r_edges[:-1] ** 2))
+
+
+def azimuthal_profile_sph(x, y, sigma, r_edges, centre=(0.0, 0.0)):
+    """Mean SPH surface density per radial bin: <sigma_j> over particles j in the bin
+    (unweighted arithmetic mean; NaN for empty bins).  Smoother than `azimuthal_profile`
+    inside a gap but not mass conserving (it averages over particles, not area)."""
+    r_edges = np.asarray(r_edges, dtype=np.float64)
+    r = _radii(x, y, centre)
+    total, _ = np.histogram(r, bins=r_edges, weights=np.asarray(sigma, dtype=np.float64))
+    count, _ = np.histogram(r, bins=r_edges)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+# ----------------------------------------------------------------------------- maps
+@njit(cache=True)
+def kernel_m4_2d(r, h):
+    """2D cubic B-spline (M4) kernel, PHYSICS.md "Kernel": with q = r/h,
+    W = 10/(7 pi h^2) * {1 - 1.5 q^2 + 0.75 q^3 (q < 1); 0.25 (2 - q)^3 (1 <= q < 2); 0 (q >= 2)}.
+    Integrates to 1 over the plane; support 2h."""
+    q = r / h
+    norm = 10.0 / (7.0 * np.pi * h * h)
+    if q < 1.0:
+        return norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+    elif q < 2.0:
+        t = 2.0 - q
+        return norm * 0.25 * t * t * t
+    return 0.0
+
+
+@njit(cache=True)
+def _sigma_map_scatter(x, y, m, h, x0, y0, dx, dy, nx, ny):
+    out = np.zeros((ny, nx))
+    for j in range(x.shape[0]):
+        hj = h[j]
+        supp = 2.0 * hj
+        # pixel i has centre x0 + (i + 0.5) dx; touch only centres within 2 h_j
+        i_lo = max(0, int(np.ceil((x[j] - supp - x0) / dx - 0.5)))
+        i_hi = min(nx - 1, int(np.floor((x[j] + supp - x0) / dx - 0.5)))
+        k_lo = max(0, int(np.ceil((y[j] - supp - y0) / dy - 0.5)))
+        k_hi = min(ny - 1, int(np.floor((y[j] + supp - y0) / dy - 0.5)))
+        for k in range(k_lo, k_hi + 1):
+            yc = y0 + (k + 0.5) * dy
+            for i in range(i_lo, i_hi + 1):
+                xc = x0 + (i + 0.5) * dx
+                r = np.sqrt((xc - x[j]) ** 2 + (yc - y[j]) ** 2)
+                if r < supp:
+                    out[k, i] += m[j] * kernel_m4_2d(r, hj)
+    return out
+
+
+def sigma_map(x, y, m, h, extent, n_pix):
+    """Surface density on a regular grid by SPH interpolation (PHYSICS.md kernel):
+
+        Sigma(r_pix) = sum_j m_j W(|r_pix - r_j|, h_j)
+
+    with the 2D M4 kernel (`kernel_m4_2d`, support 2 h_j), evaluated at pixel centres by a
+    serial numba scatter loop over particles touching only pixels within 2 h_j.
+
+    extent = (xmin, xmax, ymin, ymax); n_pix = int (square pixels count per side) or (nx, ny).
+    Returns (sigma, xc, yc): sigma of shape (ny, nx) (row k = y index, for imshow with
+    origin="lower"), xc, yc the pixel-centre coordinates.
+
+    Point sampling: sum(sigma) * dx * dy reproduces the mass to < 1 % when h_j >~ pixel size
+    (tested); particles with h_j << pixel size are undersampled (can fall between centres).
+    """
+    xmin, xmax, ymin, ymax = (float(v) for v in extent)
+    if np.ndim(n_pix) == 0:
+        nx = ny = int(n_pix)
+    else:
+        nx, ny = (int(v) for v in n_pix)
+    dx = (xmax - xmin) / nx
+    dy = (ymax - ymin) / ny
+    arrs = [np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, m, h)]
+    sigma = _sigma_map_scatter(*arrs, xmin, ymin, dx, dy, nx, ny)
+    xc = xmin + (np.arange(nx) + 0.5) * dx
+    yc = ymin + (np.arange(ny) + 0.5) * dy
+    return sigma, xc, yc
+
+
+# ----------------------------------------------------------------------------- orbits
+OrbitalElements = namedtuple("OrbitalElements", ["a", "e", "pomega", "f", "mean_longitude"])
+
+
+def orbital_elements(dx, dy, dvx, dvy, mu):
+    """Osculating planar Kepler elements relative to the star (vectorised).
+
+    dx, dy, dvx, dvy: body minus star; mu = G (M_star + m_p).  With r = |dr|, v = |dv|,
+    h_z = dx dvy - dy dvx:
+        a = 1 / (2/r - v^2/mu)                       (vis-viva; a < 0 if unbound)
+        e_vec = ((v^2 - mu/r) dr - (dr . dv) dv) / mu, e = |e_vec|
+        pomega = atan2(e_y, e_x)                     (longitude of pericentre; for a planar
+                                                      prograde orbit = argument of pericentre
+                                                      with Omega = 0)
+        f = angle(dr) - pomega  (true anomaly; sense reversed for retrograde h_z < 0)
+        mean longitude l = pomega + M, M = E - e sin E, E = 2 atan(sqrt((1-e)/(1+e)) tan(f/2))
+                                                     (NaN when e >= 1)
+    Angles in [0, 2 pi).  For e -> 0 pomega and f are ill-defined individually but l is not.
+    Returns an OrbitalElements namedtuple (a, e, pomega, f, mean_longitude).
+    """
+    dx, dy, dvx, dvy = (np.asarray(v, dtype=np.float64) for v in (dx, dy, dvx, dvy))
+    r = np.hypot(dx, dy)
+    v2 = dvx * dvx + dvy * dvy
+    rv = dx * dvx + dy * dvy
+    a = 1.0 / (2.0 / r - v2 / mu)
+    c1 = (v2 - mu / r) / mu
+    ex = c1 * dx - rv * dvx / mu
+    ey = c1 * dy - rv * dvy / mu
+    e = np.hypot(ex, ey)
+    pomega = np.mod(np.arctan2(ey, ex), 2.0 * np.pi)
+    hz = dx * dvy - dy * dvx
+    sense = np.where(hz >= 0.0, 1.0, -1.0)
+    f = np.mod(sense * (np.arctan2(dy, dx) - pomega), 2.0 * np.pi)
+    with np.errstate(invalid="ignore"):
+        ecc_anom = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(0.5 * f))
+        mean_anom = ecc_anom - e * np.sin(ecc_anom)
+        lam = np.where(e < 1.0, np.mod(pomega + sense * mean_anom, 2.0 * np.pi), np.nan)
+    return OrbitalElements(a, e, pomega, f, lam)
+
+
+# ----------------------------------------------------------------------------- conserved
+def disc_mass(m):
+    """Total gas mass sum_j m_j."""
+    return float(np.sum(m))
+
+
+def angular_momentum(x, y, vx, vy, m, bx=None, by=None, bvx=None, bvy=None, bm=None):
+    """Total z angular momentum about the origin, L_z = sum m (x v_y - y v_x), of the gas plus
+    (if given) the bodies (star included, index 0).  Conserved in an inertial frame up to
+    boundary losses/accretion bookkeeping."""
+    lz = float(np.sum(np.asarray(m) * (np.asarray(x) * vy - np.asarray(y) * vx)))
+    if bm is not None:
+        lz += float(np.sum(np.asarray(bm) * (np.asarray(bx) * bvy - np.asarray(by) * bvx)))
+    return lz
+
+
+def linear_momentum(vx, vy, m, bvx=None, bvy=None, bm=None):
+    """Total linear momentum (P_x, P_y) = sum m v of the gas plus (if given) the bodies."""
+    px = float(np.sum(np.asarray(m) * vx))
+    py = float(np.sum(np.asarray(m) * vy))
+    if bm is not None:
+        px += float(np.sum(np.asarray(bm) * bvx))
+        py += float(np.sum(np.asarray(bm) * bvy))
+    return px, py
+
+
+def mass_budget(disc_mass, accreted_per_planet, lost_inner, lost_outer, initial_mass):
+    """Disc mass budget (PHYSICS.md, boundaries and accretion):
+
+        initial_mass = disc_mass + sum_p accreted_p + lost_inner + lost_outer + residual
+
+    Returns a dict with the inputs, 'accreted' (sum over planets), 'accounted'
+    (disc + accreted + lost), 'residual' = initial - accounted and 'relative_residual'
+    = residual / initial (should be round-off only, ~1e-15).
+    """
+    acc = np.atleast_1d(np.asarray(accreted_per_planet, dtype=np.float64))
+    accreted = float(acc.sum())
+    accounted = float(disc_mass) + accreted + float(lost_inner) + float(lost_outer)
+    residual = float(initial_mass) - accounted
+    return {
+        "initial_mass": float(initial_mass),
+        "disc_mass": float(disc_mass),
+        "accreted_per_planet": acc.tolist(),
+        "accreted": accreted,
+        "lost_inner": float(lost_inner),
+        "lost_outer": float(lost_outer),
+        "accounted": accounted,
+        "residual": residual,
+        "relative_residual": residual / float(initial_mass) if initial_mass else np.nan,
+    }

@@ -1,0 +1,177 @@
+"""Initial conditions (code units: G = 1, AU, Msun, yr/2pi).
+
+Equal-mass gas particles on quasi-regular rings (PHYSICS.md, "Initial conditions"), for the
+power-law disc Sigma ~ r^-slope and for the Lynden-Bell & Pringle viscous ring, and a
+Keplerian body.
+
+Ring lattice (shared by both profiles).  For a target Sigma(r) on [r_lo, r_hi] with total
+mass M and particle mass m = M / n, the local inter-particle spacing is
+dl(r) = sqrt(m / Sigma(r)).  With the "ring count" coordinate
+
+    s(r) = int_{r_lo}^{r} dr' / dl(r') = int sqrt(Sigma / m) dr'
+
+the annulus edges are placed at equal steps in s, s_k = k s(r_hi) / K with
+K = round(s(r_hi)), so each annulus has width ~ dl (stretched by < 1/(2K) to end exactly at
+r_hi).  Annulus k gets N_k = round(M(<e_{k+1})/m) - round(M(<e_k)/m) particles (cumulative
+rounding: the total is exactly n and the cumulative mass is never off by more than m/2);
+N_k ~ 2 pi r dl Sigma / m = 2 pi r / dl, i.e. azimuthal spacing ~ radial spacing.  The ring
+radius is the annulus' mass median; the ring gets a random azimuthal phase from a seeded
+numpy Generator.  Finally the particle masses are set to M_total / N so the total is exact.
+"""
+import numpy as np
+
+from .analytic import viscous_ring_dlog_sigma, viscous_ring_sigma
+
+__all__ = [
+    "power_law_sigma0",
+    "power_law_sigma",
+    "disc_particles",
+    "ring_particles",
+    "circular_body",
+]
+
+_N_GRID = 200_001   # quadrature grid of the lattice construction (cumulative trapezoid)
+
+
+def power_law_sigma0(disc_mass, r_in, r_out, slope):
+    """Sigma_0 (at r = 1 AU) of Sigma = Sigma_0 r^-slope holding disc_mass in [r_in, r_out]:
+    M = 2 pi Sigma_0 (r_out^{2-s} - r_in^{2-s}) / (2 - s)   (s != 2), 2 pi Sigma_0 ln(r_out/r_in)
+    (s = 2)."""
+    if abs(2.0 - slope) < 1e-12:
+        integral = np.log(r_out / r_in)
+    else:
+        integral = (r_out ** (2.0 - slope) - r_in ** (2.0 - slope)) / (2.0 - slope)
+    return disc_mass / (2.0 * np.pi * integral)
+
+
+def power_law_sigma(r, disc_mass, r_in, r_out, slope):
+    """Sigma(r) = Sigma_0 r^-slope, normalised by `power_law_sigma0` (not truncated)."""
+    return power_law_sigma0(disc_mass, r_in, r_out, slope) * np.asarray(r, dtype=np.float64) ** -slope
+
+
+def _cumtrapz(f, x):
+    out = np.empty_like(x)
+    out[0] = 0.0
+    np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(x), out=out[1:])
+    return out
+
+
+def _ring_lattice(sigma_func, r_lo, r_hi, n):
+    """Ring radii and particle counts following sigma_func on [r_lo, r_hi] (module docstring).
+    Returns (r_ring, n_ring, total_mass) with sum(n_ring) == n; empty rings dropped."""
+    r_g = np.linspace(r_lo, r_hi, _N_GRID)
+    sig_g = np.asarray(sigma_func(r_g), dtype=np.float64)
+    m_cum = _cumtrapz(2.0 * np.pi * r_g * sig_g, r_g)
+    total = m_cum[-1]
+    m_part = total / n
+    s_g = _cumtrapz(np.sqrt(np.maximum(sig_g, 0.0) / m_part), r_g)
+    n_rings = max(1, int(round(s_g[-1])))
+    r_edges = np.interp(np.linspace(0.0, s_g[-1], n_rings + 1), s_g, r_g)
+    r_edges[0], r_edges[-1] = r_lo, r_hi
+    m_edges = np.interp(r_edges, r_g, m_cum)
+    n_cum = np.rint(m_edges / m_part).astype(np.int64)
+    n_cum[0], n_cum[-1] = 0, n
+    n_ring = np.diff(n_cum)
+    r_ring = np.interp(0.5 * (m_edges[1:] + m_edges[:-1]), m_cum, r_g)
+    keep = n_ring > 0
+    return r_ring[keep], n_ring[keep], total
+
+
+def _place_rings(r_ring, n_ring, rng):
+    phases = rng.uniform(0.0, 2.0 * np.pi, size=r_ring.size)
+    r = np.repeat(r_ring, n_ring)
+    ring_id = np.repeat(np.arange(r_ring.size), n_ring)
+    start = np.concatenate(([0], np.cumsum(n_ring)[:-1]))
+    k = np.arange(r.size) - np.repeat(start, n_ring)
+    phi = phases[ring_id] + 2.0 * np.pi * k / np.repeat(n_ring, n_ring)
+    return r, phi
+
+
+def _assemble(r, phi, m_each, sigma, v_phi, n_neighbours):
+    cos_p, sin_p = np.cos(phi), np.sin(phi)
+    n = r.size
+    return {
+        "x": r * cos_p,
+        "y": r * sin_p,
+        "vx": -v_phi * sin_p,
+        "vy": v_phi * cos_p,
+        "m": np.full(n, m_each),
+        "sigma": sigma,
+        # initial guess: N_nb particles inside the support radius 2h, pi (2h)^2 Sigma = N_nb m
+        "h": 0.5 * np.sqrt(n_neighbours * m_each / (np.pi * sigma)),
+    }
+
+
+def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
+    """v_phi^2 = v_kep^2 + (r/Sigma) dp/dr, p = cs^2 Sigma, cs = (H/r) v_kep, which for the
+    locally isothermal cs^2 ~ 1/r gives v_phi^2 = v_kep^2 (1 + (H/r)^2 (dlnSigma/dlnr - 1))
+    (clipped at 0).  Without correction v_phi = v_kep = sqrt(G m_star / r)."""
+    v_kep2 = m_star / r
+    if not pressure_corrected:
+        return np.sqrt(v_kep2)
+    return np.sqrt(np.maximum(v_kep2 * (1.0 + h_over_r ** 2 * (dlog_sigma - 1.0)), 0.0))
+
+
+def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
+                   pressure_corrected=False, n_neighbours=100):
+    """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (PHYSICS.md, initial
+    conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
+    docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
+    mass disc_mass / n, so the total is disc_mass to round-off.
+
+    Velocities: v_r = 0, v_phi = sqrt(G m_star / r) or, with pressure_corrected=True,
+    v_phi^2 = v_kep^2 (1 - (H/r)^2 (slope + 1)).
+
+    Returns a dict of float64 arrays x, y, vx, vy, m, sigma (analytic Sigma at the particle),
+    h (initial smoothing length with n_neighbours inside 2h: h = sqrt(N_nb m/(pi Sigma))/2).
+    """
+    rng = np.random.default_rng(seed)
+    sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
+
+    def sig(r):
+        return sigma0 * r ** -slope
+
+    r_ring, n_ring, _ = _ring_lattice(sig, r_in, r_out, int(n))
+    r, phi = _place_rings(r_ring, n_ring, rng)
+    v_phi = _v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
+    return _assemble(r, phi, disc_mass / r.size, sig(r), v_phi, n_neighbours)
+
+
+def ring_particles(n, tau0, r_min, r_max, ring_mass, r0, m_star, h_over_r, seed=0,
+                   pressure_corrected=False, n_neighbours=100):
+    """Equal-mass particles following the viscous-ring solution `viscous_ring_sigma`(x, tau0)
+    (total mass ring_mass, radius r0) between r_min * r0 and r_max * r0, on the same ring
+    lattice as `disc_particles` (annuli of width = local spacing sqrt(m/Sigma), counts from the
+    cumulative mass by quadrature).  The particles carry the analytic mass inside the range,
+    ring_mass * int_{r_min}^{r_max} 2 pi x Sigma dx (a fraction 1 - O(exp(-dx^2/tau0))), so
+    their Sigma matches the analytic Sigma with M = ring_mass; exactly n particles.
+
+    Velocities Keplerian around m_star; pressure_corrected uses the analytic
+    d ln Sigma / d ln r (`viscous_ring_dlog_sigma`).  Returns the same dict as disc_particles.
+    """
+    rng = np.random.default_rng(seed)
+
+    def sig(r):
+        return viscous_ring_sigma(r / r0, tau0, ring_mass, r0)
+
+    r_ring, n_ring, total = _ring_lattice(sig, r_min * r0, r_max * r0, int(n))
+    r, phi = _place_rings(r_ring, n_ring, rng)
+    dlog = viscous_ring_dlog_sigma(r / r0, tau0) if pressure_corrected else 0.0
+    v_phi = _v_phi(r, m_star, h_over_r, dlog, pressure_corrected)
+    return _assemble(r, phi, total / r.size, sig(r), v_phi, n_neighbours)
+
+
+def circular_body(a, m_p, m_star, e=0.0, phase=0.0):
+    """Body on a prograde Kepler orbit around the star, placed at pericentre.
+
+    Position and velocity relative to the star, with mu = G (m_star + m_p) (the relative
+    two-body orbit; the caller places star and planet about their barycentre if wanted):
+        r_peri = a (1 - e),  v_peri = sqrt(mu (1 + e) / (a (1 - e)))  (e = 0: v = sqrt(mu / a)),
+    pericentre at angle `phase` from the x axis, velocity perpendicular (counter-clockwise).
+    Returns (x, y, vx, vy) floats; matches `analytic.kepler_orbit(a, e, mu, 0, pomega=phase)`.
+    """
+    mu = m_star + m_p
+    r_p = a * (1.0 - e)
+    v_p = np.sqrt(mu * (1.0 + e) / r_p)
+    c, s = np.cos(phase), np.sin(phase)
+    return float(r_p * c), float(r_p * s), float(-v_p * s), float(v_p * c)
