@@ -1,0 +1,312 @@
+"""Run parameters: defaults declared once, validation that names the field, conversion to code units.
+
+A run is described by a YAML file in physical units (AU, yr, Msun, Mjup, cm^2/s). `load_config`
+merges it over DEFAULTS, refuses unknown keys, wrong types and unphysical values with a
+`ConfigError` naming the field (e.g. ``planets[0].a``), before any work starts.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import numbers
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A parameter file or value that cannot describe a run; the message names the field."""
+
+
+# Each leaf: (default, type, comment). Types: float, int, bool, str, or a tuple of allowed strings.
+DEFAULTS = {
+    "name": ("run", str, "run name, used for output files"),
+    "setup": (("disc", "ring"), str, "initial condition: protoplanetary disc or viscous ring"),
+    "star_mass": (1.0, float, "central star mass [Msun]"),
+    "disc": {
+        "r_in": (1.0, float, "inner (open) boundary and inner edge of the initial disc [AU]"),
+        "r_out": (10.0, float, "outer (open) boundary and outer edge of the initial disc [AU]"),
+        "mass": (0.01, float, "initial disc mass [Msun]"),
+        "sigma_slope": (0.75, float, "p in Sigma ~ r^-p"),
+        "n_particles": (300000, int, "number of SPH particles at t = 0"),
+        "pressure_corrected": (False, bool, "v_phi with the pressure gradient instead of v_kep"),
+        "seed": (1, int, "seed of the ring phases of the initial lattice"),
+    },
+    "ring": {
+        "r0": (0.04, float, "radius of the initial ring peak R0 [AU]"),
+        "tau0": (0.02, float, "dimensionless time 12 nu t0 / R0^2 of the initial profile"),
+        "x_min": (0.3, float, "inner edge of the initial particle distribution [R0]"),
+        "x_max": (1.8, float, "outer edge of the initial particle distribution [R0]"),
+        "r_in": (0.05, float, "inner open boundary [R0]"),
+        "r_out": (4.0, float, "outer open boundary [R0]"),
+        "mass": (1.0e-6, float, "ring mass [Msun] (no self-gravity: sets the Sigma scale only)"),
+        "n_particles": (20000, int, "number of SPH particles at t = 0"),
+        "seed": (1, int, "seed of the ring phases of the initial lattice"),
+    },
+    "eos": {
+        "h_over_r": (0.05, float, "disc aspect ratio H/r = 1/Mach; cs = (H/r) v_kep(r)"),
+    },
+    "viscosity": {
+        "nu": (1.0e15, float, "constant kinematic shear viscosity [cm^2/s]; 0 skips the stress pass"),
+        "bulk": (True, bool, "artificial bulk viscosity (paper eqs. 19-21)"),
+        "bulk_f": (0.5, float, "f of the bulk viscosity coefficient zeta_ij (eq. 20)"),
+        "xsph": (True, bool, "XSPH velocity smoothing for the drift (eq. 22)"),
+        "xsph_x": (0.5, float, "x of XSPH (eq. 22)"),
+        "mg": (False, bool, "Monaghan-Gingold artificial viscosity (comparison runs only)"),
+        "mg_alpha": (0.0, float, "alpha of the Monaghan-Gingold viscosity"),
+        "mg_beta": (1.0, float, "beta of the Monaghan-Gingold viscosity"),
+    },
+    "sph": {
+        "n_neighbours": (100, int, "target number of neighbours inside 2h"),
+        "density": (("summation", "continuity"), str, "Sigma = sum_j m_j W_ij, or integrate dSigma/dt (see README)"),
+        "h_max": (1.0, float, "cap on the smoothing length [AU] (isolated particles)"),
+    },
+    "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
+    "gravity": {
+        "gas_softening": (0.1, float, "softening of the planet potential felt by gas [Roche radii]"),
+        "delta": (0.01, float, "softening delta of the gas force on a free planet (eq. 23) [AU]"),
+    },
+    "integrator": {
+        "courant": (0.3, float, "Courant factor: dt <= C h / (cs + |v_sig|)"),
+        "force": (0.25, float, "force factor: dt <= C sqrt(h / |a|)"),
+        "viscous": (0.25, float, "viscous factor: dt <= C h^2 / nu"),
+        "safety": (1.0, float, "safety factor multiplying all three limits"),
+        "body_steps_per_orbit": (500, int, "minimum steps per orbit of the innermost free body"),
+        "dt_floor": (1.0e-9, float, "a timestep below this [yr] stops the run"),
+    },
+    "output": {
+        "time_unit": (("orbits", "yr", "s"), str, "unit of every time below and of --until"),
+        "t_ref_radius": (0.0, float, "radius [AU] whose Kepler period is one 'orbit'; 0: first planet's a (ring: R0)"),
+        "checkpoint_every": (10.0, float, "restart file interval [time_unit]"),
+        "record_every": (0.05, float, "interval of scalar records (planets, disc mass) [time_unit]"),
+        "profile_every": (1.0, float, "interval of azimuthal Sigma(r) profiles [time_unit]"),
+        "profile_bins": (200, int, "number of radial bins of the profiles"),
+        "profile_r_min": (0.0, float, "inner edge of the profile bins [AU]; 0: r_in of the boundary"),
+        "profile_r_max": (0.0, float, "outer edge of the profile bins [AU]; 0: r_out of the boundary"),
+        "map_times": ([], list, "times of Sigma maps (and particle snapshots) [time_unit]"),
+        "map_pixels": (256, int, "pixels per side of the Sigma maps"),
+        "progress_every": (10.0, float, "seconds of wall time between progress lines"),
+    },
+}
+
+PLANET_DEFAULTS = {
+    "mass": (1.0, float, "planet mass [Mjup]"),
+    "a": (5.2, float, "initial semi-major axis [AU]"),
+    "e": (0.0, float, "initial eccentricity (started at pericentre)"),
+    "phase": (0.0, float, "initial azimuth [rad]"),
+    "orbit": (("fixed", "free"), str, "fixed: prescribed Kepler orbit, no gas force; free: integrated"),
+    "accretion": (("fixed", "growing", "none"), str, "fixed: remove, mass kept; growing: add mass and momentum; none"),
+    "accretion_radius": (0.5, float, "particles closer than this many Roche radii are accreted"),
+}
+
+# Fields that change only outputs: a restart may change them, not the physics ones.
+OUTPUT_ONLY_SECTIONS = ("output", "name")
+
+MIN_PARTICLES = 100
+
+
+def _default_of(spec):
+    default = spec[0]
+    return default[0] if isinstance(default, tuple) else copy.deepcopy(default)
+
+
+def _defaults_tree(schema):
+    out = {}
+    for key, spec in schema.items():
+        if isinstance(spec, dict):
+            out[key] = _defaults_tree(spec)
+        elif isinstance(spec, list):
+            out[key] = []
+        else:
+            out[key] = _default_of(spec)
+    return out
+
+
+def _check_leaf(path, value, spec):
+    default, typ, _ = spec
+    if isinstance(default, tuple):
+        if not isinstance(value, str) or value not in default:
+            raise ConfigError(f"{path}: must be one of {list(default)}, got {value!r}")
+        return value
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: must be true or false, got {value!r}")
+        return value
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(f"{path}: must be an integer, got {value!r}")
+        return int(value)
+    if typ is float:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ConfigError(f"{path}: must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{path}: must be finite, got {value!r}")
+        return value
+    if typ is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: must be a string, got {value!r}")
+        return value
+    if typ is list:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{path}: must be a list, got {value!r}")
+        return [_check_leaf(f"{path}[{i}]", v, (0.0, float, "")) for i, v in enumerate(value)]
+    raise AssertionError(typ)
+
+
+def _merge(path, user, schema):
+    if not isinstance(user, dict):
+        raise ConfigError(f"{path or 'parameters'}: must be a mapping, got {type(user).__name__}")
+    out = _defaults_tree(schema)
+    for key, value in user.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in schema:
+            known = ", ".join(sorted(schema))
+            raise ConfigError(f"{where}: unknown key (known here: {known})")
+        spec = schema[key]
+        if isinstance(spec, dict):
+            out[key] = _merge(where, value if value is not None else {}, spec)
+        elif isinstance(spec, list):
+            if not isinstance(value, list):
+                raise ConfigError(f"{where}: must be a list of planets")
+            out[key] = [_merge(f"{where}[{i}]", p, PLANET_DEFAULTS) for i, p in enumerate(value)]
+        else:
+            out[key] = _check_leaf(where, value, spec)
+    return out
+
+
+def _positive(cfg, dotted, allow_zero=False):
+    value = cfg
+    for part in dotted.split("."):
+        value = value[part]
+    if value < 0 or (value == 0 and not allow_zero):
+        rel = ">= 0" if allow_zero else "> 0"
+        raise ConfigError(f"{dotted}: must be {rel}, got {value!r}")
+
+
+def _check_physics(cfg):
+    for field in ("star_mass", "eos.h_over_r", "sph.h_max", "integrator.courant", "integrator.force",
+                  "integrator.viscous", "integrator.safety", "integrator.dt_floor",
+                  "output.checkpoint_every", "output.record_every", "output.profile_every",
+                  "gravity.gas_softening"):
+        _positive(cfg, field)
+    for field in ("viscosity.nu", "viscosity.bulk_f", "viscosity.xsph_x", "viscosity.mg_alpha",
+                  "viscosity.mg_beta", "gravity.delta", "output.t_ref_radius",
+                  "output.profile_r_min", "output.profile_r_max"):
+        _positive(cfg, field, allow_zero=True)
+    if cfg["viscosity"]["xsph_x"] > 1:
+        raise ConfigError(f"viscosity.xsph_x: must be in [0, 1], got {cfg['viscosity']['xsph_x']}")
+    if cfg["sph"]["n_neighbours"] < 8:
+        raise ConfigError(f"sph.n_neighbours: must be >= 8, got {cfg['sph']['n_neighbours']}")
+    if cfg["integrator"]["body_steps_per_orbit"] < 10:
+        raise ConfigError("integrator.body_steps_per_orbit: must be >= 10")
+    for field in ("output.profile_bins", "output.map_pixels"):
+        sec, key = field.split(".")
+        if cfg[sec][key] < 2:
+            raise ConfigError(f"{field}: must be >= 2, got {cfg[sec][key]}")
+    if any(t < 0 for t in cfg["output"]["map_times"]):
+        raise ConfigError("output.map_times: times must be >= 0")
+
+    if cfg["setup"] == "disc":
+        d = cfg["disc"]
+        for field in ("disc.r_in", "disc.r_out", "disc.mass"):
+            _positive(cfg, field)
+        if d["r_in"] >= d["r_out"]:
+            raise ConfigError(f"disc.r_in: must be < disc.r_out, got r_in={d['r_in']} >= r_out={d['r_out']}")
+        if d["n_particles"] < MIN_PARTICLES:
+            raise ConfigError(f"disc.n_particles: must be >= {MIN_PARTICLES}, got {d['n_particles']}")
+        r_in, r_out = d["r_in"], d["r_out"]
+    else:
+        rg = cfg["ring"]
+        for field in ("ring.r0", "ring.tau0", "ring.x_min", "ring.x_max", "ring.r_in", "ring.r_out", "ring.mass"):
+            _positive(cfg, field)
+        if rg["x_min"] >= rg["x_max"]:
+            raise ConfigError(f"ring.x_min: must be < ring.x_max, got {rg['x_min']} >= {rg['x_max']}")
+        if not rg["r_in"] < rg["x_min"] or not rg["x_max"] < rg["r_out"]:
+            raise ConfigError("ring.r_in: the open boundaries must enclose the initial ring "
+                              f"(need r_in < x_min < x_max < r_out, got {rg['r_in']}, {rg['x_min']}, "
+                              f"{rg['x_max']}, {rg['r_out']})")
+        if rg["n_particles"] < MIN_PARTICLES:
+            raise ConfigError(f"ring.n_particles: must be >= {MIN_PARTICLES}, got {rg['n_particles']}")
+        r_in, r_out = rg["r_in"] * rg["r0"], rg["r_out"] * rg["r0"]
+        if cfg["planets"]:
+            raise ConfigError("planets: the viscous ring setup takes no planets")
+
+    for i, p in enumerate(cfg["planets"]):
+        where = f"planets[{i}]"
+        if p["mass"] <= 0:
+            raise ConfigError(f"{where}.mass: must be > 0, got {p['mass']}")
+        if not 0 <= p["e"] < 1:
+            raise ConfigError(f"{where}.e: must be in [0, 1), got {p['e']}")
+        if p["accretion_radius"] < 0:
+            raise ConfigError(f"{where}.accretion_radius: must be >= 0, got {p['accretion_radius']}")
+        peri, apo = p["a"] * (1 - p["e"]), p["a"] * (1 + p["e"])
+        if not (r_in < peri and apo < r_out):
+            raise ConfigError(f"{where}.a: the planet's orbit ({peri:g}-{apo:g} AU) must lie inside the disc "
+                              f"boundaries ({r_in:g}-{r_out:g} AU)")
+    return cfg
+
+
+def validate(user: dict) -> dict:
+    """Merge `user` over the defaults and check it; returns the complete parameter tree."""
+    cfg = _merge("", user or {}, DEFAULTS)
+    return _check_physics(cfg)
+
+
+def load_config(path) -> dict:
+    """Read and validate a YAML parameter file (physical units)."""
+    try:
+        with open(path) as fh:
+            user = yaml.safe_load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"parameter file not found: {path}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+    return validate(user)
+
+
+def physics_part(cfg: dict) -> dict:
+    """The parameters a restart must not change (everything but the output settings)."""
+    return {k: v for k, v in cfg.items() if k not in OUTPUT_ONLY_SECTIONS}
+
+
+def diff_physics(a: dict, b: dict, prefix=""):
+    """Dotted names of the physics fields that differ between two parameter trees."""
+    out = []
+    keys = sorted(set(a) | set(b))
+    for k in keys:
+        if not prefix and k in OUTPUT_ONLY_SECTIONS:
+            continue
+        where = f"{prefix}.{k}" if prefix else k
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += diff_physics(va, vb, where)
+        elif isinstance(va, list) and isinstance(vb, list) and va and isinstance(va[0], dict):
+            if len(va) != len(vb):
+                out.append(where)
+            else:
+                for i, (pa, pb) in enumerate(zip(va, vb)):
+                    out += diff_physics(pa, pb, f"{where}[{i}]")
+        elif va != vb:
+            out.append(where)
+    return out
+
+
+def describe_defaults() -> str:
+    """Markdown table of every field, its default and its comment (for the README)."""
+    rows = ["| field | default | meaning |", "| --- | --- | --- |"]
+
+    def walk(schema, prefix):
+        for key, spec in schema.items():
+            where = f"{prefix}.{key}" if prefix else key
+            if isinstance(spec, dict):
+                walk(spec, where)
+            elif isinstance(spec, list):
+                walk(PLANET_DEFAULTS, f"{where}[i]")
+            else:
+                default = spec[0]
+                shown = "/".join(default) if isinstance(default, tuple) else repr(default)
+                rows.append(f"| `{where}` | {shown} | {spec[2]} |")
+    walk(DEFAULTS, "")
+    return "\n".join(rows)

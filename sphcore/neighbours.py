@@ -1,0 +1,194 @@
+"""Neighbour search: Morton (Z-order) sort, a bounding-box tree over the sorted particles,
+and a compressed neighbour list built in gather form.
+
+A pair (i, j) interacts when r_ij < 2 h_ij = h_i + h_j (symmetric: both see each other), so a
+query for particle i descends every tree node whose box lies closer than h_i + max(h in node).
+This handles smoothing lengths that vary by orders of magnitude (a gap, a spreading ring)
+without searching a radius set by the largest h. Cost O(N log N) for the build and O(N N_nb)
+for the list; never O(N^2).
+
+The simulation reorders its particle arrays by `morton_order` before each build, so
+neighbours are close in memory. The tree is implicit: leaves hold LEAF consecutive sorted
+particles, node k has children 2k and 2k+1, the root is node 1.
+"""
+import numpy as np
+from numba import njit, prange
+
+LEAF = 16          # particles per tree leaf
+MAX_DEPTH = 64     # traversal stack size (the tree depth is log2(N / LEAF) + 1)
+CHUNK = 64         # leaves per parallel work item of the candidate search
+
+
+@njit(cache=True)
+def _spread_bits(v):
+    v = v & 0x0000FFFF
+    v = (v | (v << 8)) & 0x00FF00FF
+    v = (v | (v << 4)) & 0x0F0F0F0F
+    v = (v | (v << 2)) & 0x33333333
+    v = (v | (v << 1)) & 0x55555555
+    return v
+
+
+@njit(cache=True)
+def morton_keys(x, y):
+    """32-bit Z-order keys of positions quantised to 16 bits per axis over their bounding box."""
+    n = x.size
+    keys = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return keys
+    xmin, xmax, ymin, ymax = x.min(), x.max(), y.min(), y.max()
+    span = max(xmax - xmin, ymax - ymin)
+    scale = 65535.0 / span if span > 0 else 0.0
+    for i in range(n):
+        ix = np.int64((x[i] - xmin) * scale)
+        iy = np.int64((y[i] - ymin) * scale)
+        keys[i] = (_spread_bits(ix) | (_spread_bits(iy) << 1))
+    return keys
+
+
+def morton_order(x, y):
+    """Permutation that sorts particles along the Z-order curve (stable, deterministic)."""
+    return np.argsort(morton_keys(x, y), kind="stable")
+
+
+@njit(cache=True)
+def build_tree(x, y, h):
+    """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over sorted particles.
+
+    Returns (box[n_nodes, 5], n_leaf_pow2). Empty nodes have an inverted box and hmax = -1.
+    """
+    n = x.size
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    p2 = 1
+    while p2 < n_leaf:
+        p2 *= 2
+    box = np.empty((2 * p2, 5))
+    for k in range(2 * p2):
+        box[k, 0] = np.inf
+        box[k, 1] = -np.inf
+        box[k, 2] = np.inf
+        box[k, 3] = -np.inf
+        box[k, 4] = -1.0
+    for leaf in range(n_leaf):
+        k = p2 + leaf
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            box[k, 0] = min(box[k, 0], x[i])
+            box[k, 1] = max(box[k, 1], x[i])
+            box[k, 2] = min(box[k, 2], y[i])
+            box[k, 3] = max(box[k, 3], y[i])
+            box[k, 4] = max(box[k, 4], h[i])
+    for k in range(p2 - 1, 0, -1):
+        a = 2 * k
+        b = 2 * k + 1
+        box[k, 0] = min(box[a, 0], box[b, 0])
+        box[k, 1] = max(box[a, 1], box[b, 1])
+        box[k, 2] = min(box[a, 2], box[b, 2])
+        box[k, 3] = max(box[a, 3], box[b, 3])
+        box[k, 4] = max(box[a, 4], box[b, 4])
+    return box, p2
+
+
+@njit(cache=True)
+def _leaf_candidates(leaf, box, p2, out):
+    """Leaves that may hold a neighbour of some particle of `leaf`; returns their count.
+
+    A leaf L can interact with leaf K when the boxes lie closer than hmax_L + hmax_K."""
+    k_leaf = p2 + leaf
+    reach_l = box[k_leaf, 4]
+    stack = np.empty(MAX_DEPTH, dtype=np.int64)
+    stack[0] = 1
+    top = 1
+    count = 0
+    while top > 0:
+        top -= 1
+        k = stack[top]
+        if box[k, 4] < 0.0:
+            continue
+        dx = max(box[k, 0] - box[k_leaf, 1], 0.0, box[k_leaf, 0] - box[k, 1])
+        dy = max(box[k, 2] - box[k_leaf, 3], 0.0, box[k_leaf, 2] - box[k, 3])
+        reach = reach_l + box[k, 4]
+        if dx * dx + dy * dy >= reach * reach:
+            continue
+        if k >= p2:
+            out[count] = k - p2
+            count += 1
+        else:
+            stack[top] = 2 * k
+            stack[top + 1] = 2 * k + 1
+            top += 2
+    return count
+
+
+@njit(cache=True)
+def _leaf_pairs(leaf, cand, n_cand, x, y, h, start, out, write):
+    """Count, or write from out[start[i]], the neighbours of every particle of `leaf`."""
+    n = x.size
+    for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+        xi = x[i]
+        yi = y[i]
+        hi = h[i]
+        c = 0
+        pos = start[i] if write else 0
+        for q in range(n_cand):
+            other = cand[q]
+            for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+                dx = xi - x[j]
+                dy = yi - y[j]
+                s = hi + h[j]
+                if dx * dx + dy * dy < s * s and j != i:
+                    if write:
+                        out[pos + c] = j
+                    c += 1
+        if not write:
+            start[i + 1] = c
+
+
+@njit(parallel=True, cache=True)
+def neighbour_list(x, y, h):
+    """CSR neighbour list: neighbours of i are nbr[start[i]:start[i+1]] (j != i, r < h_i + h_j).
+
+    Queries are made per leaf (LEAF particles share one tree walk), then every particle of the
+    leaf is tested against the particles of the candidate leaves. Two sweeps: count, then fill.
+    """
+    n = x.size
+    box, p2 = build_tree(x, y, h)
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    start = np.zeros(n + 1, dtype=np.int64)
+    dummy = np.empty(0, dtype=np.int32)
+    # candidate leaves of every leaf: count, then store (a walk per leaf is cheap)
+    n_cand = np.zeros(n_leaf, dtype=np.int64)
+    n_chunk = (n_leaf + CHUNK - 1) // CHUNK
+    for chunk in prange(n_chunk):
+        buf = np.empty(p2, dtype=np.int64)        # one scratch buffer per chunk of leaves
+        for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
+            n_cand[leaf] = _leaf_candidates(leaf, box, p2, buf)
+    cand = np.empty((n_leaf, n_cand.max()), dtype=np.int64)
+    for chunk in prange(n_chunk):
+        buf = np.empty(p2, dtype=np.int64)
+        for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
+            c = _leaf_candidates(leaf, box, p2, buf)
+            cand[leaf, :c] = buf[:c]
+    for leaf in prange(n_leaf):
+        _leaf_pairs(leaf, cand[leaf], n_cand[leaf], x, y, h, start, dummy, False)
+    for i in range(n):
+        start[i + 1] += start[i]
+    nbr = np.empty(start[n], dtype=np.int32)
+    for leaf in prange(n_leaf):
+        _leaf_pairs(leaf, cand[leaf], n_cand[leaf], x, y, h, start, nbr, True)
+    return start, nbr
+
+
+@njit(cache=True)
+def brute_force_counts(x, y, h):
+    """O(N^2) reference neighbour counts (tests only)."""
+    n = x.size
+    counts = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        for j in range(n):
+            if j != i:
+                dx = x[i] - x[j]
+                dy = y[i] - y[j]
+                s = h[i] + h[j]
+                if dx * dx + dy * dy < s * s:
+                    counts[i] += 1
+    return counts

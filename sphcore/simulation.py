@@ -1,0 +1,598 @@
+"""The run: one object owns the particle and body state, advances it, records it, restarts it.
+
+Time integration (PHYSICS.md "second-order integrator"): kick-drift-kick leapfrog with a
+predicted velocity for the velocity-dependent terms,
+
+    v^{n+1/2} = v^n + dt/2 a^n,                  Sigma^{n+1/2} = Sigma^n + dt/2 dSigma^n
+    r^{n+1}   = r^n + dt (v^{n+1/2} + x dv_XSPH^n)
+    a^{n+1}   = a(r^{n+1}, v^{n+1/2} + dt/2 a^n, Sigma^{n+1/2} + dt/2 dSigma^n)
+    v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1},        Sigma^{n+1} = Sigma^{n+1/2} + dt/2 dSigma^{n+1}
+
+Free bodies take the same kicks and drift (their forces depend on positions only, so this is
+the symplectic leapfrog); fixed-orbit bodies follow their Kepler orbit exactly. The timestep is
+dt = safety * min_i min(C_cour h_i / (c_i + h_i |div_i| + v_sig,i), C_force sqrt(h_i / |a_i|),
+C_visc h_i^2 / nu), and at most 1/body_steps_per_orbit of the innermost planet's period.
+
+Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
+nothing. As soon as one planet is free, the star is integrated too: an inertial frame in which
+the star feels the planets and all gas, with the total momentum set to zero at release.
+"""
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time as wallclock
+
+import numpy as np
+import xarray as xr
+
+from . import analytic, config as config_mod, diagnostics, initial, io, units
+from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
+from .hydro import density_sum, force_pass, gradient_pass, shear_tensor
+from .neighbours import morton_order, neighbour_list
+from .timestep import particle_timesteps
+
+GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
+
+
+class SimulationError(RuntimeError):
+    """The run cannot continue (non-finite values, no particles, timestep below the floor)."""
+
+
+class Simulation:
+    """State, physics switches and records of one run (code units inside)."""
+
+    # ------------------------------------------------------------------ construction
+    def __init__(self, cfg: dict, log=None):
+        self.cfg = cfg
+        self.log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+        self._derive_constants()
+        self.t = 0.0
+        self.t_offset = 0.0
+        self.step_count = 0
+        self.dt_next = 0.0
+        self.lost_inner = 0.0
+        self.lost_outer = 0.0
+        self.next_pid = 0
+        self.records = {k: [] for k in ("time", "x", "y", "vx", "vy", "m", "a", "e", "accreted",
+                                        "disc_mass", "lost_inner", "lost_outer", "lz", "n", "dt")}
+        self.events = {"time": [], "planet": [], "mass": []}
+        self.profiles = {"time": [], "sigma": []}
+        self.maps = {"time": [], "sigma": []}
+        self.next_record = 0.0
+        self.next_profile = 0.0
+        self.next_checkpoint = 0.0
+        self.map_index = 0
+        self.stop_requested = None
+
+    def _derive_constants(self):
+        c = self.cfg
+        self.m_star = c["star_mass"]
+        self.h_over_r = c["eos"]["h_over_r"]
+        self.nu = units.nu_cgs_to_code(c["viscosity"]["nu"])
+        vis = c["viscosity"]
+        self.want_shear = self.nu > 0.0
+        self.want_bulk = vis["bulk"] and vis["bulk_f"] > 0.0
+        self.want_xsph = vis["xsph"] and vis["xsph_x"] > 0.0
+        self.want_mg = vis["mg"] and (vis["mg_alpha"] > 0.0 or vis["mg_beta"] > 0.0)
+        self.summation = c["sph"]["density"] == "summation"
+        self.planets = c["planets"]
+        self.n_planets = len(self.planets)
+        self.star_free = any(p["orbit"] == "free" for p in self.planets)
+        self.feels_gas = np.array([self.star_free] + [p["orbit"] == "free" for p in self.planets])
+        if c["setup"] == "disc":
+            self.r_in, self.r_out = c["disc"]["r_in"], c["disc"]["r_out"]
+        else:
+            r0 = c["ring"]["r0"]
+            self.r_in, self.r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
+        out = c["output"]
+        unit = out["time_unit"]
+        if unit == "yr":
+            self.time_unit = units.YR_CODE
+        elif unit == "s":
+            self.time_unit = units.seconds_to_code(1.0)
+        else:
+            if out["t_ref_radius"] > 0:
+                r_ref, m_tot = out["t_ref_radius"], self.m_star
+            elif c["setup"] == "ring":
+                r_ref, m_tot = c["ring"]["r0"], self.m_star
+            elif self.planets:
+                r_ref = self.planets[0]["a"]
+                m_tot = self.m_star + self.planets[0]["mass"] * units.MJUP_MSUN
+            else:
+                raise config_mod.ConfigError("output.t_ref_radius: needed for time_unit 'orbits' without planets")
+            self.time_unit = units.orbital_period(r_ref, m_tot)
+        r_lo = out["profile_r_min"] or self.r_in
+        r_hi = out["profile_r_max"] or self.r_out
+        self.r_edges = np.linspace(r_lo, r_hi, out["profile_bins"] + 1)
+        self.map_times = sorted(out["map_times"])
+        half = self.r_out if c["setup"] == "disc" else min(self.r_out, 2.5 * c["ring"]["r0"])
+        self.map_extent = (-half, half, -half, half)
+
+    @classmethod
+    def from_config(cls, cfg: dict, log=None) -> "Simulation":
+        """Initial conditions of the configured setup at t = 0."""
+        sim = cls(cfg, log)
+        c = cfg
+        nnb = c["sph"]["n_neighbours"]
+        if c["setup"] == "disc":
+            d = c["disc"]
+            gas = initial.disc_particles(d["n_particles"], d["r_in"], d["r_out"], d["mass"],
+                                         d["sigma_slope"], sim.m_star, sim.h_over_r, seed=d["seed"],
+                                         pressure_corrected=d["pressure_corrected"], n_neighbours=nnb)
+        else:
+            rg = c["ring"]
+            gas = initial.ring_particles(rg["n_particles"], rg["tau0"], rg["x_min"], rg["x_max"],
+                                         rg["mass"], rg["r0"], sim.m_star, sim.h_over_r, seed=rg["seed"],
+                                         pressure_corrected=True, n_neighbours=nnb)
+        n = gas["x"].size
+        sim.p = {k: np.ascontiguousarray(gas[k], dtype=np.float64) for k in ("x", "y", "vx", "vy", "m", "sigma", "h")}
+        sim.p["pid"] = np.arange(n, dtype=np.int64)
+        sim.next_pid = n
+        nb = 1 + sim.n_planets
+        sim.b = {k: np.zeros(nb) for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted")}
+        sim.b["m"][0] = sim.m_star
+        for k, pl in enumerate(sim.planets, start=1):
+            mp = pl["mass"] * units.MJUP_MSUN
+            x, y, vx, vy = initial.circular_body(pl["a"], mp, sim.m_star, e=pl["e"], phase=pl["phase"])
+            sim.b["x"][k], sim.b["y"][k], sim.b["vx"][k], sim.b["vy"][k], sim.b["m"][k] = x, y, vx, vy, mp
+        sim._fixed_orbits_from_bodies()
+        if sim.star_free:
+            sim._zero_momentum()
+        sim.mass_initial = float(np.sum(sim.p["m"]))
+        sim._evaluate(sim.p["vx"], sim.p["vy"], sim.p["sigma"])
+        sim.dt_next = sim._timestep()
+        return sim
+
+    def _fixed_orbits_from_bodies(self):
+        """Osculating orbit (relative to the star) of each fixed planet, followed exactly from now."""
+        self.fixed_orbit = []
+        for k, pl in enumerate(self.planets, start=1):
+            if pl["orbit"] != "fixed":
+                self.fixed_orbit.append(None)
+                continue
+            dx, dy = self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0]
+            dvx, dvy = self.b["vx"][k] - self.b["vx"][0], self.b["vy"][k] - self.b["vy"][0]
+            mu = self.b["m"][0] + self.b["m"][k]
+            el = diagnostics.orbital_elements(dx, dy, dvx, dvy, mu)
+            a, e = float(el.a), float(el.e)
+            # time since pericentre from the mean anomaly
+            mean_anom = (float(el.mean_longitude) - float(el.pomega)) % (2 * math.pi) if e > 1e-12 else \
+                float(math.atan2(dy, dx)) % (2 * math.pi)
+            n_mean = math.sqrt(mu / a ** 3)
+            pomega = float(el.pomega) if e > 1e-12 else 0.0
+            self.fixed_orbit.append((a, e, mu, pomega, self.t - mean_anom / n_mean))
+
+    def _zero_momentum(self):
+        """Give the star the velocity that makes the total momentum (gas + bodies) zero."""
+        px = np.sum(self.p["m"] * self.p["vx"]) + np.sum(self.b["m"][1:] * self.b["vx"][1:])
+        py = np.sum(self.p["m"] * self.p["vy"]) + np.sum(self.b["m"][1:] * self.b["vy"][1:])
+        self.b["vx"][0] = -px / self.b["m"][0]
+        self.b["vy"][0] = -py / self.b["m"][0]
+
+    # ------------------------------------------------------------------ physics
+    def roche_radii(self):
+        """Eggleton Roche radius of each body (0 for the star), eq. 24, with the current separation."""
+        out = np.zeros(1 + self.n_planets)
+        for k, pl in enumerate(self.planets, start=1):
+            m_p = self.b["m"][k]
+            if pl["accretion"] == "fixed" and pl["orbit"] == "fixed":
+                m_p = pl["mass"] * units.MJUP_MSUN   # paper: the Roche lobe stays as at the start
+            sep = math.hypot(self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0])
+            out[k] = analytic.eggleton_roche_radius(m_p / self.b["m"][0], sep)
+        return out
+
+    def _reorder(self):
+        order = morton_order(self.p["x"], self.p["y"])
+        for key in self.p:
+            self.p[key] = self.p[key][order]
+        return order
+
+    def _evaluate(self, vx, vy, sigma):
+        """All time derivatives at the current positions with velocities (vx, vy), densities sigma.
+
+        Fills p[ax, ay, dsigma, xsph_x, xsph_y, h] and b[ax, ay]; reorders the particles along
+        the Z curve first (vx, vy, sigma are reordered with them and returned).
+        """
+        p, b = self.p, self.b
+        p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
+        self._reorder()
+        vx, vy, sigma = p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
+        x, y, m = p["x"], p["y"], p["m"]
+        nnb = self.cfg["sph"]["n_neighbours"]
+        h_max = self.cfg["sph"]["h_max"]
+        h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+        start, nbr = neighbour_list(x, y, h)
+        if self.summation:
+            sigma = density_sum(x, y, m, h, start, nbr)
+            h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+            p["sigma"] = sigma
+        p["h"] = h
+        _, dsigma, div, vgrad, xsph, n_nb = gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr,
+                                                          self.want_shear, self.want_xsph)
+        rx, ry = x - b["x"][0], y - b["y"][0]
+        r_star = np.sqrt(rx * rx + ry * ry)
+        cs2 = self.h_over_r ** 2 * self.m_star / r_star
+        cs = np.sqrt(cs2)
+        pressure = cs2 * sigma
+        tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
+        vis = self.cfg["viscosity"]
+        ax, ay, vsig = force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr,
+                                  self.want_shear, self.want_bulk, vis["bulk_f"],
+                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"])
+        roche = self.roche_radii()
+        eps2 = (self.cfg["gravity"]["gas_softening"] * roche) ** 2
+        gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
+        p["ax"], p["ay"], p["dsigma"] = ax, ay, dsigma
+        if self.want_xsph:
+            p["xsph_x"], p["xsph_y"] = vis["xsph_x"] * xsph[:, 0], vis["xsph_x"] * xsph[:, 1]
+        else:
+            p["xsph_x"] = p["xsph_y"] = np.zeros_like(x)
+        bacc = body_accel_mutual(b["x"], b["y"], b["m"])
+        if self.feels_gas.any():
+            delta2 = np.where(np.arange(b["x"].size) == 0, 0.0, self.cfg["gravity"]["delta"] ** 2)
+            bacc += body_accel_from_gas(x, y, m, b["x"], b["y"], self.feels_gas, roche, delta2)
+        b["ax"], b["ay"] = bacc[:, 0], bacc[:, 1]
+        self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
+        self._check_finite()
+        return vx, vy, sigma
+
+    def _check_finite(self):
+        p = self.p
+        for name in ("ax", "ay", "dsigma", "sigma", "h", "x", "y", "vx", "vy"):
+            arr = p[name]
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise SimulationError(
+                    f"non-finite {name} at step {self.step_count}, t = {self.t / self.time_unit:.6g} "
+                    f"{self.cfg['output']['time_unit']}, particle id {int(p['pid'][i])} at "
+                    f"r = {math.hypot(p['x'][i], p['y'][i]):.4g} AU")
+        if (p["sigma"] <= 0).any():
+            i = int(np.argmin(p["sigma"]))
+            raise SimulationError(f"non-positive sigma ({p['sigma'][i]:.3g}) at step {self.step_count}, particle id "
+                                  f"{int(p['pid'][i])} (continuity equation; reduce integrator.safety)")
+        for name in ("ax", "ay", "x", "y"):
+            if not np.all(np.isfinite(self.b[name])):
+                raise SimulationError(f"non-finite body {name} at step {self.step_count}")
+
+    def _timestep(self):
+        it = self.cfg["integrator"]
+        p = self.p
+        dt = particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
+                                it["courant"], it["force"], it["viscous"], self.nu)
+        dt_gas = float(dt.min()) if dt.size else np.inf
+        dt_body = np.inf
+        for k in range(1, 1 + self.n_planets):
+            if not self.feels_gas[k]:
+                continue   # a fixed orbit is exact at any step
+            sep = math.hypot(self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0])
+            period = 2 * math.pi * math.sqrt(sep ** 3 / (self.b["m"][0] + self.b["m"][k]))
+            dt_body = min(dt_body, period / it["body_steps_per_orbit"])
+        dt = it["safety"] * min(dt_gas, dt_body) if np.isfinite(dt_gas) else dt_body
+        floor = units.years_to_code(it["dt_floor"])
+        if not dt >= floor:
+            raise SimulationError(f"timestep {dt:.3g} below the floor {floor:.3g} (integrator.dt_floor) at "
+                                  f"step {self.step_count}, t = {self.t / self.time_unit:.6g}")
+        return dt
+
+    def _move_fixed_bodies(self):
+        b = self.b
+        for k, orb in enumerate(self.fixed_orbit, start=1):
+            if orb is None:
+                continue
+            a, e, mu, pomega, t_peri = orb
+            x, y, vx, vy = analytic.kepler_orbit(a, e, mu, self.t, pomega=pomega, t_peri=t_peri)
+            b["x"][k], b["y"][k] = b["x"][0] + float(x), b["y"][0] + float(y)
+            b["vx"][k], b["vy"][k] = b["vx"][0] + float(vx), b["vy"][0] + float(vy)
+
+    def step(self):
+        """Advance one global timestep (module docstring), then accrete and apply the boundaries."""
+        dt = self.dt_next
+        p, b = self.p, self.b
+        half = 0.5 * dt
+        vx_half = p["vx"] + half * p["ax"]
+        vy_half = p["vy"] + half * p["ay"]
+        sig_half = p["sigma"] + half * p["dsigma"] if not self.summation else p["sigma"]
+        p["x"] = p["x"] + dt * (vx_half + p["xsph_x"])
+        p["y"] = p["y"] + dt * (vy_half + p["xsph_y"])
+        free = self.feels_gas
+        b["vx"][free] += half * b["ax"][free]
+        b["vy"][free] += half * b["ay"][free]
+        b["x"][free] += dt * b["vx"][free]
+        b["y"][free] += dt * b["vy"][free]
+        self.t += dt
+        self._move_fixed_bodies()
+        p["vx"], p["vy"], p["sigma"] = vx_half, vy_half, sig_half
+        vx_pred = vx_half + half * p["ax"]
+        vy_pred = vy_half + half * p["ay"]
+        sig_pred = sig_half + half * p["dsigma"] if not self.summation else sig_half
+        # the evaluation reorders p (including vx_half, ... stored in p) and the predictions
+        self._evaluate(vx_pred, vy_pred, sig_pred)
+        p = self.p
+        p["vx"] = p["vx"] + half * p["ax"]
+        p["vy"] = p["vy"] + half * p["ay"]
+        if not self.summation:
+            p["sigma"] = p["sigma"] + half * p["dsigma"]
+        b["vx"][free] += half * b["ax"][free]
+        b["vy"][free] += half * b["ay"][free]
+        self.step_count += 1
+        self._remove_particles()
+        if p["x"].size == 0:
+            raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
+        self.dt_next = self._timestep()
+
+    def _remove_particles(self):
+        """Accretion inside accretion_radius * r_Roche, and the open inner and outer boundaries."""
+        p, b = self.p, self.b
+        rx, ry = p["x"] - b["x"][0], p["y"] - b["y"][0]
+        r2 = rx * rx + ry * ry
+        remove = (r2 < self.r_in ** 2) | (r2 > self.r_out ** 2)
+        inner = r2 < self.r_in ** 2
+        if remove.any():
+            self.lost_inner += float(p["m"][inner].sum())
+            self.lost_outer += float(p["m"][remove & ~inner].sum())
+        roche = self.roche_radii()
+        for k, pl in enumerate(self.planets, start=1):
+            if pl["accretion"] == "none":
+                continue
+            ra = pl["accretion_radius"] * roche[k]
+            dx, dy = p["x"] - b["x"][k], p["y"] - b["y"][k]
+            hit = (dx * dx + dy * dy < ra * ra) & ~remove
+            if not hit.any():
+                continue
+            dm = float(p["m"][hit].sum())
+            if pl["accretion"] == "growing":
+                mom_x = b["m"][k] * b["vx"][k] + float(np.sum(p["m"][hit] * p["vx"][hit]))
+                mom_y = b["m"][k] * b["vy"][k] + float(np.sum(p["m"][hit] * p["vy"][hit]))
+                b["m"][k] += dm
+                b["vx"][k], b["vy"][k] = mom_x / b["m"][k], mom_y / b["m"][k]
+            b["accreted"][k] += dm
+            self.events["time"].append(self.t)
+            self.events["planet"].append(k - 1)
+            self.events["mass"].append(dm)
+            remove |= hit
+        if remove.any():
+            keep = ~remove
+            for key in self.p:
+                self.p[key] = self.p[key][keep]
+
+    # ------------------------------------------------------------------ records
+    def elements(self):
+        """Osculating (a, e) of each planet relative to the star."""
+        b = self.b
+        dx, dy = b["x"][1:] - b["x"][0], b["y"][1:] - b["y"][0]
+        dvx, dvy = b["vx"][1:] - b["vx"][0], b["vy"][1:] - b["vy"][0]
+        el = diagnostics.orbital_elements(dx, dy, dvx, dvy, b["m"][0] + b["m"][1:])
+        return np.atleast_1d(el.a), np.atleast_1d(el.e)
+
+    def _record(self):
+        r, p, b = self.records, self.p, self.b
+        a, e = self.elements()
+        r["time"].append(self.t)
+        for key in ("x", "y", "vx", "vy", "m"):
+            r[key].append(b[key][1:].copy())
+        r["a"].append(a)
+        r["e"].append(e)
+        r["accreted"].append(b["accreted"][1:].copy())
+        r["disc_mass"].append(float(p["m"].sum()))
+        r["lost_inner"].append(self.lost_inner)
+        r["lost_outer"].append(self.lost_outer)
+        r["lz"].append(diagnostics.angular_momentum(p["x"], p["y"], p["vx"], p["vy"], p["m"],
+                                                    b["x"], b["y"], b["vx"], b["vy"], b["m"]))
+        r["n"].append(p["x"].size)
+        r["dt"].append(self.dt_next)
+
+    def _profile(self):
+        p, b = self.p, self.b
+        sig = diagnostics.azimuthal_profile(p["x"], p["y"], p["m"], self.r_edges, centre=(b["x"][0], b["y"][0]))
+        self.profiles["time"].append(self.t)
+        self.profiles["sigma"].append(np.asarray(sig, dtype=np.float64))
+
+    def _map(self):
+        p = self.p
+        npix = self.cfg["output"]["map_pixels"]
+        out = diagnostics.sigma_map(p["x"], p["y"], p["m"], p["h"], self.map_extent, npix)
+        grid = out[0] if isinstance(out, tuple) else out
+        self.maps["time"].append(self.t)
+        self.maps["sigma"].append(np.asarray(grid, dtype=np.float64))
+
+    def _outputs_due(self):
+        out = self.cfg["output"]
+        u = self.time_unit
+        while self.t >= self.next_record:
+            self._record()
+            self.next_record += out["record_every"] * u
+        while self.t >= self.next_profile:
+            self._profile()
+            self.next_profile += out["profile_every"] * u
+        while self.map_index < len(self.map_times) and self.t >= self.map_times[self.map_index] * u:
+            self._map()
+            self.map_index += 1
+
+    # ------------------------------------------------------------------ driver
+    def run(self, until, out_dir, keep=3):
+        """Advance to t >= until (in output time units), writing restart files to out_dir.
+
+        Restart files every output.checkpoint_every and at the end; SIGTERM/SIGINT stop the run
+        cleanly after the current step with a restart file written. Returns the final path.
+        """
+        t_end = until * self.time_unit
+        out = self.cfg["output"]
+        every = out["checkpoint_every"] * self.time_unit
+        if self.next_checkpoint <= self.t:
+            self.next_checkpoint = (math.floor(self.t / every) + 1) * every
+        previous = {}
+
+        def _handler(signum, frame):
+            self.stop_requested = signal.Signals(signum).name
+
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            try:
+                previous[sig] = signal.signal(sig, _handler)
+            except ValueError:   # not in the main thread
+                pass
+        wall0 = wallclock.monotonic()
+        last_progress = wall0
+        steps0, t0 = self.step_count, self.t
+        path = None
+        try:
+            self._outputs_due()
+            while self.t < t_end:
+                self.step()
+                self._outputs_due()
+                if self.t >= self.next_checkpoint:
+                    path = self.write_checkpoint(out_dir, keep)
+                    self.next_checkpoint += every
+                now = wallclock.monotonic()
+                if now - last_progress >= out["progress_every"]:
+                    last_progress = now
+                    self._progress(now - wall0, self.step_count - steps0, t0, t_end)
+                if self.stop_requested:
+                    path = self.write_checkpoint(out_dir, keep)
+                    self.log(f"stopped by {self.stop_requested} at t = {self.t / self.time_unit:.6g} "
+                             f"{out['time_unit']}; restart file {path}")
+                    raise KeyboardInterrupt(self.stop_requested)
+            path = self.write_checkpoint(out_dir, keep)
+            self._progress(wallclock.monotonic() - wall0, self.step_count - steps0, t0, t_end)
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+        return path
+
+    def _progress(self, wall, steps, t0, t_end):
+        u = self.time_unit
+        rate = steps / wall if wall > 0 else 0.0
+        frac = (self.t - t0) / max(t_end - t0, 1e-300)
+        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        eta_s = f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}" if math.isfinite(eta) else "?"
+        self.log(f"t = {self.t / u:.4g}/{t_end / u:.4g} {self.cfg['output']['time_unit']}  step {self.step_count}  "
+                 f"dt = {self.dt_next / u:.3g}  N = {self.p['x'].size}  {rate:.1f} steps/s  "
+                 f"{rate * self.p['x'].size:.3g} particle-steps/s  ETA {eta_s}")
+
+    # ------------------------------------------------------------------ restart files
+    def to_dataset(self) -> xr.Dataset:
+        p, b = self.p, self.b
+        data = {f"gas_{k}": ("particle", p[k]) for k in GAS_FIELDS}
+        for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted"):
+            data[f"body_{k}"] = ("body", b[k])
+        r = self.records
+        nrec = len(r["time"])
+        npl = self.n_planets
+        data["rec_time"] = ("record", np.asarray(r["time"], dtype=np.float64))
+        for k in ("x", "y", "vx", "vy", "m", "a", "e", "accreted"):
+            arr = np.asarray(r[k], dtype=np.float64).reshape(nrec, npl)
+            data[f"rec_{k}"] = (("record", "planet"), arr)
+        for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt"):
+            data[f"rec_{k}"] = ("record", np.asarray(r[k], dtype=np.float64))
+        data["rec_n"] = ("record", np.asarray(r["n"], dtype=np.int64))
+        data["acc_time"] = ("event", np.asarray(self.events["time"], dtype=np.float64))
+        data["acc_planet"] = ("event", np.asarray(self.events["planet"], dtype=np.int64))
+        data["acc_mass"] = ("event", np.asarray(self.events["mass"], dtype=np.float64))
+        nbin = self.r_edges.size - 1
+        data["r_edges"] = ("r_edge", self.r_edges)
+        data["prof_time"] = ("profile", np.asarray(self.profiles["time"], dtype=np.float64))
+        data["prof_sigma"] = (("profile", "r_bin"),
+                              np.asarray(self.profiles["sigma"], dtype=np.float64).reshape(-1, nbin))
+        npix = self.cfg["output"]["map_pixels"]
+        data["map_time"] = ("map", np.asarray(self.maps["time"], dtype=np.float64))
+        data["map_sigma"] = (("map", "map_y", "map_x"),
+                             np.asarray(self.maps["sigma"], dtype=np.float64).reshape(-1, npix, npix))
+        attrs = {
+            "t": self.t, "t_offset": self.t_offset, "step": self.step_count, "dt_next": self.dt_next,
+            "lost_inner": self.lost_inner, "lost_outer": self.lost_outer, "mass_initial": self.mass_initial,
+            "next_pid": self.next_pid, "next_record": self.next_record, "next_profile": self.next_profile,
+            "next_checkpoint": self.next_checkpoint, "map_index": self.map_index,
+            "time_unit_code": self.time_unit, "time_unit": self.cfg["output"]["time_unit"],
+            "map_extent": list(self.map_extent), "config": io.config_to_attr(self.cfg),
+            "sphcore_version": io.project_version(), "units": "code: G=1, AU, Msun, yr/2pi",
+        }
+        return xr.Dataset(data, attrs=attrs)
+
+    def write_checkpoint(self, out_dir, keep=3):
+        path = io.checkpoint_path(out_dir, self.step_count)
+        io.write_atomic(self.to_dataset(), path)
+        io.prune_checkpoints(out_dir, keep)
+        return path
+
+    @classmethod
+    def from_dataset(cls, ds: xr.Dataset, cfg: dict | None = None, log=None) -> "Simulation":
+        """Continue a run exactly from a restart file.
+
+        `cfg` may differ from the stored parameters only in output settings; a change of any
+        physics field is refused with the fields named.
+        """
+        stored = io.config_from_attr(ds.attrs["config"])
+        if cfg is None:
+            cfg = stored
+        else:
+            changed = config_mod.diff_physics(stored, cfg)
+            if changed:
+                raise io.CheckpointError("the restart file was written with different physics parameters: "
+                                         + ", ".join(changed) + " (start a new run with --init-from instead)")
+        sim = cls(cfg, log)
+        sim._load_state(ds)
+        a = ds.attrs
+        sim.t, sim.t_offset, sim.step_count, sim.dt_next = float(a["t"]), float(a["t_offset"]), int(a["step"]), float(a["dt_next"])
+        sim.lost_inner, sim.lost_outer = float(a["lost_inner"]), float(a["lost_outer"])
+        sim.mass_initial, sim.next_pid = float(a["mass_initial"]), int(a["next_pid"])
+        sim.next_checkpoint = float(a["next_checkpoint"])
+        if cfg["output"] == stored["output"]:
+            sim.next_record, sim.next_profile = float(a["next_record"]), float(a["next_profile"])
+            sim.map_index = int(a["map_index"])
+        else:   # output settings changed: next outputs from now on
+            out, u = cfg["output"], sim.time_unit
+            sim.next_record = (math.floor(sim.t / (out["record_every"] * u)) + 1) * out["record_every"] * u
+            sim.next_profile = (math.floor(sim.t / (out["profile_every"] * u)) + 1) * out["profile_every"] * u
+            sim.map_index = sum(1 for tm in sim.map_times if tm * u <= sim.t)
+            sim.next_checkpoint = sim.t
+        r = sim.records
+        r["time"] = list(ds["rec_time"].values)
+        for k in ("x", "y", "vx", "vy", "m", "a", "e", "accreted"):
+            r[k] = [row for row in ds[f"rec_{k}"].values]
+        for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt", "n"):
+            r[k] = list(ds[f"rec_{k}"].values)
+        sim.events = {"time": list(ds["acc_time"].values), "planet": list(ds["acc_planet"].values),
+                      "mass": list(ds["acc_mass"].values)}
+        if ds["r_edges"].size == sim.r_edges.size and np.allclose(ds["r_edges"].values, sim.r_edges):
+            sim.profiles = {"time": list(ds["prof_time"].values), "sigma": [row for row in ds["prof_sigma"].values]}
+        if ds["map_sigma"].shape[1:] == (cfg["output"]["map_pixels"],) * 2:
+            sim.maps = {"time": list(ds["map_time"].values), "sigma": [g for g in ds["map_sigma"].values]}
+        sim._cs = sim._div = sim._vsig = None
+        return sim
+
+    def _load_state(self, ds):
+        self.p = {k: ds[f"gas_{k}"].values.copy() for k in GAS_FIELDS}
+        self.b = {k: ds[f"body_{k}"].values.copy() for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted")}
+        if self.b["x"].size != 1 + self.n_planets:
+            raise io.CheckpointError(f"restart file has {self.b['x'].size - 1} planets, parameters have {self.n_planets}")
+        self._fixed_orbits_from_bodies()
+
+    @classmethod
+    def init_from(cls, ds: xr.Dataset, cfg: dict, log=None) -> "Simulation":
+        """A new run (time 0, empty records) starting from another run's final state.
+
+        Used to release planets after a relaxation: the particles and bodies are taken as they
+        are, the planet modes (orbit, accretion) and output settings come from `cfg`.
+        """
+        stored = io.config_from_attr(ds.attrs["config"])
+        for key in ("star_mass", "setup", "eos", "sph"):
+            if stored[key] != cfg[key]:
+                raise config_mod.ConfigError(f"{key}: differs from the state's run ({stored[key]!r} there)")
+        sim = cls(cfg, log)
+        sim._load_state(ds)
+        sim.t = 0.0
+        sim.t_offset = float(ds.attrs["t"]) + float(ds.attrs["t_offset"])
+        sim.next_pid = int(ds.attrs["next_pid"])
+        for k, pl in enumerate(cfg["planets"], start=1):
+            if pl["accretion"] != "growing":
+                sim.b["m"][k] = pl["mass"] * units.MJUP_MSUN
+        sim.b["accreted"][:] = 0.0
+        sim._fixed_orbits_from_bodies()
+        if sim.star_free:
+            sim._zero_momentum()
+        sim.mass_initial = float(np.sum(sim.p["m"]))
+        sim._evaluate(sim.p["vx"], sim.p["vy"], sim.p["sigma"])
+        sim.dt_next = sim._timestep()
+        return sim
