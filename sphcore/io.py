@@ -49,7 +49,9 @@ def _checksum(ds: xr.Dataset) -> str:
         digest.update(arr.tobytes())
     for key in sorted(ds.attrs):
         if key != "checksum":
-            digest.update(f"{key}={ds.attrs[key]!r}".encode())
+            value = ds.attrs[key]
+            value = value if isinstance(value, str) else np.asarray(value).tolist()
+            digest.update(f"{key}={value!r}".encode())
     return digest.hexdigest()
 
 

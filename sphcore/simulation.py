@@ -465,7 +465,7 @@ class Simulation:
         u = self.time_unit
         rate = steps / wall if wall > 0 else 0.0
         frac = (self.t - t0) / max(t_end - t0, 1e-300)
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        eta = max(wall * (1 - frac) / frac, 0.0) if frac > 0 else float("nan")
         eta_s = f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}" if math.isfinite(eta) else "?"
         self.log(f"t = {self.t / u:.4g}/{t_end / u:.4g} {self.cfg['output']['time_unit']}  step {self.step_count}  "
                  f"dt = {self.dt_next / u:.3g}  N = {self.p['x'].size}  {rate:.1f} steps/s  "
