@@ -1,0 +1,157 @@
+# Configuration, run definitions and the parameters of every run (no rules here).
+import copy
+import hashlib
+import os
+import re
+import sys
+
+import yaml
+from snakemake.utils import validate
+
+from sphcore import config as sph_config
+
+validate(config, "../schemas/config.schema.yaml")
+
+PYTHON = sys.executable
+PROFILE = config["profile"]
+
+
+def _load_yaml(path):
+    with open(path) as fh:
+        return yaml.safe_load(fh)
+
+
+PROFILE_PATH = f"params/profiles/{PROFILE}.yaml"
+PROF = _load_yaml(PROFILE_PATH)
+validate(PROF, "../schemas/profile.schema.yaml")
+GROUPS = PROF["groups"]
+THREADS = PROF["threads"]
+REFERENCE = _load_yaml(config["reference"])
+RUNDEFS = _load_yaml(config["runs"])
+validate(RUNDEFS, "../schemas/runs.schema.yaml")
+RUNDEFS = RUNDEFS["runs"]
+
+# numba: one cache folder for all jobs, compiled once by rule warm_numba before any simulation
+NUMBA_CACHE = os.environ.get("NUMBA_CACHE_DIR") or os.path.abspath(".numba_cache")
+
+
+def fmt(v):
+    """Sweep value -> the string used in run names (1, 2, 4; 0.1, 0.05, 0.025)."""
+    return f"{float(v):g}"
+
+
+# ------------------------------------------------------------------ the gap runs (sweeps)
+NU_FACTORS = [fmt(v) for v in config["sweeps"]["nu_factor"]]
+H_VALUES = [fmt(v) for v in config["sweeps"]["h_over_r"]]
+H_REF = fmt(config["reference_h_over_r"])
+
+
+def gap_run(nu, h, variant=""):
+    return f"gap_nu{fmt(nu)}_h{fmt(h)}{variant}"
+
+
+REF_RUN = gap_run(1, H_REF)
+NU_RUNS = [gap_run(n, H_REF) for n in NU_FACTORS]  # Fig. 3
+H_RUNS = [gap_run(1, h) for h in H_VALUES]  # Fig. 4
+NOXSPH_RUN = REF_RUN + "_noxsph"  # Fig. A.4
+if NOXSPH_RUN not in RUNDEFS:
+    raise ValueError(f"params/runs.yaml: run {NOXSPH_RUN} (Fig. A.4) is missing")
+
+_GAP_RE = re.compile(r"gap_nu([0-9.e+-]+)_h([0-9.e+-]+)")
+RUNS = {}  # run name -> definition (group, set, init_from)
+for name in dict.fromkeys([REF_RUN] + NU_RUNS + H_RUNS):
+    nu, h = _GAP_RE.fullmatch(name).groups()
+    RUNS[name] = {"group": "gap", "set": {"viscosity": {"nu": float(nu) * config["nu0"]},
+                                          "eos": {"h_over_r": float(h)}}}
+for name, d in RUNDEFS.items():
+    RUNS[name] = d
+for name, d in RUNS.items():
+    if d.get("init_from") and d["init_from"] not in RUNS:
+        raise ValueError(f"params/runs.yaml: runs.{name}.init_from: unknown run {d['init_from']!r}")
+
+
+def map_times(name):
+    """Map times a run's figures need (only those: profile-only runs write no maps)."""
+    g = GROUPS["gap"]
+    if RUNS[name]["group"] != "gap":
+        return []
+    times = set()
+    if name == REF_RUN:
+        times.add(g["map_time"])  # Fig. 1, Fig. A.4 (XSPH on)
+    if name == NOXSPH_RUN:
+        times.add(g["map_time"])  # Fig. A.4 (XSPH off)
+    if name in H_RUNS:
+        times.add(g["until"])  # Fig. 4
+    return sorted(times)
+
+
+def deep_merge(base, changes):
+    out = copy.deepcopy(base)
+    for k, v in (changes or {}).items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+_CFG_CACHE = {}
+
+
+def run_config(name):
+    """Complete, validated sphcore parameters of a run (physical units), and its end time."""
+    if name in _CFG_CACHE:
+        return _CFG_CACHE[name]
+    d = RUNS[name]
+    group = GROUPS[d["group"]]
+    if d.get("init_from"):
+        base = run_config(d["init_from"])["cfg"]  # inherits the source run's disc and resolution
+    else:
+        base = REFERENCE
+    cfg = deep_merge(base, d["set"])
+    cfg = deep_merge(cfg, group["set"])
+    cfg["name"] = name
+    cfg.setdefault("output", {})["map_times"] = map_times(name)
+    try:
+        full = sph_config.validate(cfg)
+    except sph_config.ConfigError as exc:
+        raise ValueError(f"run {name} (profile {PROFILE}): {exc}") from None
+    _CFG_CACHE[name] = {"cfg": full, "until": float(group["until"])}
+    return _CFG_CACHE[name]
+
+
+for _name in RUNS:  # every run's parameters are checked before any job starts
+    run_config(_name)
+
+
+def runs_of(*groups):
+    return [n for n, d in RUNS.items() if d["group"] in groups]
+
+
+def alternatives(names):
+    return "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True)) or "(?!)"
+
+
+GAP_NAMES = [n for n in runs_of("gap") if not RUNS[n].get("init_from")]
+RING_NAMES = runs_of("ring")
+RELAX_NAMES = [n for n in RUNS if not RUNS[n].get("init_from") and RUNS[n]["group"].endswith("_relax")]
+RELEASE_NAMES = [n for n in RUNS if RUNS[n].get("init_from")]
+
+
+def final(name):
+    return f"results/runs/{name}/final.nc"
+
+
+def collected(name):
+    return f"results/collected/{name}.nc"
+
+
+def sphcore_fingerprint():
+    """Hash of the sphcore sources: warm_numba reruns when they change (the simulations do not)."""
+    digest = hashlib.sha256()
+    folder = os.path.dirname(os.path.abspath(sph_config.__file__))
+    for fn in sorted(os.listdir(folder)):
+        if fn.endswith(".py"):
+            with open(os.path.join(folder, fn), "rb") as fh:
+                digest.update(fn.encode() + fh.read())
+    return digest.hexdigest()[:16]

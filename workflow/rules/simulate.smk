@@ -1,0 +1,90 @@
+# Simulations. Each run rule calls `python -m sphcore run PARAMS --until T --resume --out DIR`
+# through workflow/scripts/run_sphcore.py, with the restart files in the UNDECLARED folder
+# results/runs/<run>/restart/<key>/ (key: hash of the run's parameters and starting state), so
+# Snakemake never deletes them: a killed job rerun with the same command resumes from the
+# newest intact restart file. The declared output final.nc is a hard link (or copy) of the final
+# restart file, written atomically once the run has reached its end time.
+
+WARM = "results/.numba_warm/warm.txt"
+
+
+rule warm_numba:
+    """Compile every numba kernel once into the shared cache before simulations start."""
+    output:
+        WARM,
+    params:
+        sphcore=sphcore_fingerprint(),
+        numba_cache=NUMBA_CACHE,
+    log:
+        "results/logs/warm_numba.log",
+    benchmark:
+        "results/benchmarks/warm_numba.tsv"
+    threads: THREADS
+    conda:
+        "../envs/sphcore.yaml"
+    script:
+        "../scripts/warm_numba.py"
+
+
+def _sim_params(wildcards):
+    return run_config(wildcards.run)
+
+
+SIM_PARAMS = dict(
+    cfg=lambda w: _sim_params(w)["cfg"],
+    until=lambda w: _sim_params(w)["until"],
+    numba_cache=NUMBA_CACHE,
+)
+
+
+rule gap:
+    """Gap opening with a planet on a fixed orbit: reference, nu and H/r sweeps, XSPH off."""
+    input:
+        warm=ancient(WARM),
+    output:
+        "results/runs/{run}/final.nc",
+    wildcard_constraints:
+        run=alternatives(GAP_NAMES),
+    params:
+        **SIM_PARAMS,
+    log:
+        "results/logs/simulate/{run}.log",
+    benchmark:
+        "results/benchmarks/simulate/{run}.tsv"
+    threads: THREADS
+    conda:
+        "../envs/sphcore.yaml"
+    script:
+        "../scripts/run_sphcore.py"
+
+
+use rule gap as ring with:
+    wildcard_constraints:
+        run=alternatives(RING_NAMES),
+
+
+use rule gap as relax with:
+    wildcard_constraints:
+        run=alternatives(RELAX_NAMES),
+
+
+rule release:
+    """Planets released after a relaxation (--init-from its final state): migration, two planets."""
+    input:
+        warm=ancient(WARM),
+        init=lambda w: final(RUNS[w.run]["init_from"]),
+    output:
+        "results/runs/{run}/final.nc",
+    wildcard_constraints:
+        run=alternatives(RELEASE_NAMES),
+    params:
+        **SIM_PARAMS,
+    log:
+        "results/logs/simulate/{run}.log",
+    benchmark:
+        "results/benchmarks/simulate/{run}.tsv"
+    threads: THREADS
+    conda:
+        "../envs/sphcore.yaml"
+    script:
+        "../scripts/run_sphcore.py"

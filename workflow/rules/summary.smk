@@ -1,0 +1,37 @@
+# The paper's headline numbers (PHYSICS.md, last section) beside this workflow's values.
+
+SUMMARY_RUNS = dict.fromkeys(
+    [REF_RUN]
+    + NU_RUNS
+    + H_RUNS
+    + ["migration_fixed", "migration_growing", "two_planets_relax", "two_planets_free"]
+    + RING_NAMES
+)
+
+
+rule summary:
+    """results/summary.md and .csv: paper value, this run's value, the profile."""
+    input:
+        [collected(r) for r in SUMMARY_RUNS],
+    output:
+        md=report("results/summary.md", caption="../report/summary.rst", category="Summary"),
+        csv="results/summary.csv",
+    params:
+        runs=list(SUMMARY_RUNS),
+        ref_run=REF_RUN,
+        nu_runs=NU_RUNS,
+        h_runs=H_RUNS,
+        nu_factors=NU_FACTORS,
+        h_values=H_VALUES,
+        ring_runs=RING_NAMES,
+        profile=PROFILE,
+        profile_description=PROF["description"],
+        nu0=config["nu0"],
+    log:
+        "results/logs/summary.log",
+    benchmark:
+        "results/benchmarks/summary.tsv"
+    conda:
+        "../envs/sphcore.yaml"
+    script:
+        "../scripts/summary.py"
