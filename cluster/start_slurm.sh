@@ -145,6 +145,7 @@ SlurmctldLogFile=$LOG_DIR/slurmctld.log
 SlurmdLogFile=$LOG_DIR/slurmd.log
 SlurmctldDebug=info
 SlurmdDebug=info
+MailProg=/bin/true
 # no cgroups in this sandbox (gVisor): plain /proc based tracking
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
@@ -157,8 +158,9 @@ ReturnToService=2
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core_Memory
-# keep finished jobs visible to squeue/scontrol for 5 minutes (slurm default)
-MinJobAge=300
+# keep finished jobs visible to squeue/scontrol for an hour (slurm default:
+# 300 s) so that the executor plugin can use squeue for job status
+MinJobAge=3600
 KillWait=10
 InactiveLimit=0
 Waittime=0
@@ -167,6 +169,7 @@ SlurmdTimeout=60
 AccountingStorageType=accounting_storage/slurmdbd
 AccountingStorageHost=localhost
 AccountingStoragePort=6819
+AccountingStoreFlags=job_comment
 JobCompType=jobcomp/none
 NodeName=$HOST NodeAddr=127.0.0.1 CPUs=$CPUS Sockets=$SOCKETS CoresPerSocket=$CORES ThreadsPerCore=$THREADS RealMemory=$REAL_MEM State=UNKNOWN
 PartitionName=$PARTITION Nodes=$HOST Default=YES MaxTime=$MAX_TIME State=UP OverSubscribe=NO

@@ -33,3 +33,11 @@ default-resources:
 # First status check after this many seconds (plugin default 40; later checks
 # back off by +10 s up to 180 s while no job finishes).
 slurm-init-seconds-before-status-checks: 10
+# Job status through squeue, not the plugin's default sacct: plugin 2.8.0
+# does not recognise sacct's state "CANCELLED by <uid>" (what sacct prints for
+# a job killed with scancel) and waits for such a job forever; squeue prints
+# plain "CANCELLED".  squeue needs MinJobAge in slurm.conf well above the
+# status check interval (the test cluster uses 3600 s; the slurm default 300 s
+# also passes the plugin's check).  On a cluster with a small MinJobAge set
+# this to sacct (or delete it) and do not scancel jobs by hand.
+slurm-status-command: squeue
