@@ -1,6 +1,5 @@
 # Configuration, run definitions and the parameters of every run (no rules here).
 import copy
-import hashlib
 import os
 import re
 import sys
@@ -31,8 +30,6 @@ RUNDEFS = _load_yaml(config["runs"])
 validate(RUNDEFS, "../schemas/runs.schema.yaml")
 RUNDEFS = RUNDEFS["runs"]
 
-# numba: one cache folder for all jobs, compiled once by rule warm_numba before any simulation
-NUMBA_CACHE = os.environ.get("NUMBA_CACHE_DIR") or os.path.abspath(".numba_cache")
 
 
 def fmt(v):
@@ -146,12 +143,3 @@ def collected(name):
     return f"results/collected/{name}.nc"
 
 
-def sphcore_fingerprint():
-    """Hash of the sphcore sources: warm_numba reruns when they change (the simulations do not)."""
-    digest = hashlib.sha256()
-    folder = os.path.dirname(os.path.abspath(sph_config.__file__))
-    for fn in sorted(os.listdir(folder)):
-        if fn.endswith(".py"):
-            with open(os.path.join(folder, fn), "rb") as fh:
-                digest.update(fn.encode() + fh.read())
-    return digest.hexdigest()[:16]

@@ -5,6 +5,8 @@
 # newest intact restart file. The declared output final.nc is a hard link (or copy) of the final
 # restart file, written atomically once the run has reached its end time.
 
+# Sims take the flag with ancient(): re-warming never reruns finished simulations. Every
+# simulation job also checks the cache under a lock (workflow/scripts/numba_warm.py).
 WARM = "results/.numba_warm/warm.txt"
 
 
@@ -12,9 +14,6 @@ rule warm_numba:
     """Compile every numba kernel once into the shared cache before simulations start."""
     output:
         WARM,
-    params:
-        sphcore=sphcore_fingerprint(),
-        numba_cache=NUMBA_CACHE,
     log:
         "results/logs/warm_numba.log",
     benchmark:
@@ -33,7 +32,6 @@ def _sim_params(wildcards):
 SIM_PARAMS = dict(
     cfg=lambda w: _sim_params(w)["cfg"],
     until=lambda w: _sim_params(w)["until"],
-    numba_cache=NUMBA_CACHE,
 )
 
 

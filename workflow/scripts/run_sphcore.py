@@ -23,7 +23,12 @@ import yaml
 
 from sphcore import io
 
+sys.path.insert(0, snakemake.scriptdir)  # noqa: F821
+import numba_warm  # noqa: E402
+
 sm = snakemake  # noqa: F821  (provided by Snakemake)
+# one numba cache for all jobs (compiled once by rule warm_numba): $NUMBA_CACHE_DIR or ./.numba_cache
+NUMBA_CACHE = os.environ.get("NUMBA_CACHE_DIR") or os.path.abspath(".numba_cache")
 cfg, until = sm.params.cfg, float(sm.params.until)
 out_path = sm.output[0]
 run_dir = os.path.dirname(out_path)
@@ -47,9 +52,10 @@ cmd = [sys.executable, "-m", "sphcore", "run", params_path, "--until", repr(unti
 if init:
     cmd += ["--init-from", init]
 env = dict(os.environ, NUMBA_NUM_THREADS=str(sm.threads), OMP_NUM_THREADS=str(sm.threads),
-           NUMBA_CACHE_DIR=sm.params.numba_cache)
+           NUMBA_CACHE_DIR=NUMBA_CACHE)
 
 with open(sm.log[0], "a") as log:
+    numba_warm.ensure_warm(NUMBA_CACHE, sm.threads, log)
     log.write(f"$ NUMBA_NUM_THREADS={sm.threads} {' '.join(cmd)}\n")
     log.flush()
     child = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
