@@ -1,5 +1,7 @@
 # figures: the paper's simulated times at a resolution for one night on 2 cores (estimate from
 # the measured speed, ~2.3e5 particle-steps/s per core: ~7 h; see docs/WORKFLOW.md).
+# Profile bins are at least the initial particle spacing (mass-binned profiles of the
+# ring lattice alias otherwise).
 # Deviations: 4000-12000 particles, 60 neighbours, inner boundary at 2 AU, 200 steps per orbit
 # of a free planet.
 description: "figures: paper times, 4000-12000 particles, r_in 2 AU (one night on 2 cores)"
@@ -12,34 +14,34 @@ groups:
     set:
       disc: {n_particles: 12000, r_in: 2.0}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 150, map_pixels: 256}
+      output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256}
   migration_relax:
     until: 100.0
     set:
       disc: {n_particles: 4000, r_in: 2.0}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 10.0, profile_bins: 150, map_pixels: 16}
+      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 10.0, profile_bins: 30, map_pixels: 16}
   migration:
     until: 30900.0
     set:
       integrator: {body_steps_per_orbit: 200}
-      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 150, map_pixels: 16}
+      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 30, map_pixels: 16}
   two_planets_relax:
     until: 200.0
     profile_times: [1.0, 10.0, 50.0, 100.0, 200.0]
     set:
       disc: {n_particles: 5000, r_in: 2.0}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 1.0, profile_bins: 150, map_pixels: 16}
+      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 1.0, profile_bins: 35, map_pixels: 16}
   two_planets:
     until: 30000.0
     set:
       integrator: {body_steps_per_orbit: 200}
-      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 150, map_pixels: 16}
+      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 35, map_pixels: 16}
   ring:
     until: 6.0e+5
     profile_times: [0.0, 3.0e+5, 6.0e+5]
     set:
       ring: {n_particles: 20000}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 1.0e+5, record_every: 1.0e+4, profile_every: 1.0e+5, profile_bins: 150, map_pixels: 16}
+      output: {checkpoint_every: 1.0e+5, record_every: 1.0e+4, profile_every: 1.0e+5, profile_bins: 80, map_pixels: 16}

@@ -13,34 +13,34 @@ groups:
     set:
       disc: {n_particles: 4000, r_in: 2.5}
       sph: {n_neighbours: 50}
-      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 1.0, profile_bins: 100, map_pixels: 160, progress_every: 30}
+      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 1.0, profile_bins: 25, map_pixels: 160, progress_every: 30}
   migration_relax:
     until: 10.0
     set:
       disc: {n_particles: 3000, r_in: 2.5}
       sph: {n_neighbours: 50}
-      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 5.0, profile_bins: 100, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 5.0, profile_bins: 25, map_pixels: 16, progress_every: 30}
   migration:
     until: 300.0
     set:
       integrator: {body_steps_per_orbit: 200}
-      output: {checkpoint_every: 50.0, record_every: 2.0, profile_every: 300.0, profile_bins: 100, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 50.0, record_every: 2.0, profile_every: 300.0, profile_bins: 25, map_pixels: 16, progress_every: 30}
   two_planets_relax:
     until: 10.0
     profile_times: [1.0, 5.0, 10.0]
     set:
       disc: {n_particles: 4000, r_in: 3.0}
       sph: {n_neighbours: 50}
-      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 1.0, profile_bins: 120, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 5.0, record_every: 0.1, profile_every: 1.0, profile_bins: 30, map_pixels: 16, progress_every: 30}
   two_planets:
     until: 300.0
     set:
       integrator: {body_steps_per_orbit: 200}
-      output: {checkpoint_every: 50.0, record_every: 2.0, profile_every: 300.0, profile_bins: 100, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 50.0, record_every: 2.0, profile_every: 300.0, profile_bins: 30, map_pixels: 16, progress_every: 30}
   ring:
     until: 6.0e+5
     profile_times: [0.0, 3.0e+5, 6.0e+5]
     set:
       ring: {n_particles: 5000}
       sph: {n_neighbours: 50}
-      output: {checkpoint_every: 3.0e+5, record_every: 2.0e+4, profile_every: 1.0e+5, profile_bins: 100, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 3.0e+5, record_every: 2.0e+4, profile_every: 1.0e+5, profile_bins: 40, map_pixels: 16, progress_every: 30}

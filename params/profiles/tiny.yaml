@@ -10,34 +10,34 @@ groups:
     set:
       disc: {n_particles: 600, r_in: 3.0, r_out: 8.0}
       sph: {n_neighbours: 30}
-      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.25, profile_bins: 40, map_pixels: 48, progress_every: 30}
+      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.25, profile_bins: 10, map_pixels: 48, progress_every: 30}
   migration_relax:
     until: 0.5
     set:
       disc: {n_particles: 600, r_in: 3.0, r_out: 10.0}
       sph: {n_neighbours: 30}
-      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.5, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.5, profile_bins: 10, map_pixels: 16, progress_every: 30}
   migration:
     until: 6.0                      # yr after the release
     set:
       integrator: {body_steps_per_orbit: 100}
-      output: {checkpoint_every: 3.0, record_every: 0.5, profile_every: 6.0, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 3.0, record_every: 0.5, profile_every: 6.0, profile_bins: 10, map_pixels: 16, progress_every: 30}
   two_planets_relax:
     until: 0.5                      # orbits of the inner planet
     profile_times: [0.25, 0.5]      # Fig. 7
     set:
       disc: {n_particles: 800, r_in: 3.0, r_out: 14.0}
       sph: {n_neighbours: 30}
-      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.25, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 0.5, record_every: 0.05, profile_every: 0.25, profile_bins: 15, map_pixels: 16, progress_every: 30}
   two_planets:
     until: 6.0                      # yr after the release
     set:
       integrator: {body_steps_per_orbit: 100}
-      output: {checkpoint_every: 3.0, record_every: 0.5, profile_every: 6.0, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 3.0, record_every: 0.5, profile_every: 6.0, profile_bins: 15, map_pixels: 16, progress_every: 30}
   ring:
     until: 6.0e+5                   # s
     profile_times: [0.0, 3.0e+5, 6.0e+5]   # Figs. A.1-A.3, A.5
     set:
       ring: {n_particles: 600}
       sph: {n_neighbours: 30}
-      output: {checkpoint_every: 3.0e+5, record_every: 1.0e+5, profile_every: 1.0e+5, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 3.0e+5, record_every: 1.0e+5, profile_every: 1.0e+5, profile_bins: 15, map_pixels: 16, progress_every: 30}

@@ -50,7 +50,7 @@ def gap_run(nu, h, variant=""):
 REF_RUN = gap_run(1, H_REF)
 NU_RUNS = [gap_run(n, H_REF) for n in NU_FACTORS]  # Fig. 3
 H_RUNS = [gap_run(1, h) for h in H_VALUES]  # Fig. 4
-NOXSPH_RUN = REF_RUN + "_noxsph"  # Fig. A.4
+NOXSPH_RUN = f"{REF_RUN}_noxsph"  # Fig. A.4
 if NOXSPH_RUN not in RUNDEFS:
     raise ValueError(f"params/runs.yaml: run {NOXSPH_RUN} (Fig. A.4) is missing")
 
@@ -143,3 +143,52 @@ def collected(name):
     return f"results/collected/{name}.nc"
 
 
+# ------------------------------------------------------------------ simulation rules' parameters
+def _sim_params(wildcards):
+    return run_config(wildcards.run)
+
+
+SIM_PARAMS = dict(
+    cfg=lambda w: _sim_params(w)["cfg"],
+    until=lambda w: _sim_params(w)["until"],
+)
+
+
+# ------------------------------------------------------------------ figures: runs read and plot parameters
+_G = GROUPS
+FIG_SPECS = {
+    # name: (runs read, parameters of the plot)
+    "fig1": ([REF_RUN], {"time": _G["gap"]["map_time"]}),
+    "fig2": ([REF_RUN], {"times": _G["gap"].get("profile_times", [_G["gap"]["until"]])}),
+    "fig3": (NU_RUNS, {"time": _G["gap"]["until"], "nu_factors": NU_FACTORS}),
+    "fig4": (H_RUNS, {"time": _G["gap"]["until"], "h_values": H_VALUES}),
+    "fig5": (["migration_fixed", "migration_growing"], {"nu0": config["nu0"]}),
+    "fig6": (["migration_fixed", "migration_growing"], {}),
+    "fig7": (["two_planets_relax"],
+             {"times": _G["two_planets_relax"].get("profile_times", [_G["two_planets_relax"]["until"]])}),
+    "fig8": (["two_planets_free"], {}),
+    "fig9": (["two_planets_free"], {}),
+    "figA1": (["ring_nu"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "all"}),
+    "figA2": (["ring_nu_bulk_xsph"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "all"}),
+    "figA3": (["ring_bulk"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "initial"}),
+    "figA4": ([REF_RUN, NOXSPH_RUN], {"time": _G["gap"]["map_time"]}),
+    "figA5": (["ring_mg"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "initial"}),
+}
+FIGURES = [f"results/figures/{name}.png" for name in FIG_SPECS]
+
+
+def figure_inputs(name):
+    return [collected(r) for r in FIG_SPECS[name][0]]
+
+
+def figure_output(name):
+    return report(
+        f"results/figures/{name}.png",
+        caption=f"../report/{name}.rst",
+        category="Figures",
+        labels={"figure": name, "profile": PROFILE},
+    )
+
+
+def figure_params(name):
+    return dict(runs=FIG_SPECS[name][0], profile=PROFILE, **FIG_SPECS[name][1])

@@ -25,16 +25,6 @@ rule warm_numba:
         "../scripts/warm_numba.py"
 
 
-def _sim_params(wildcards):
-    return run_config(wildcards.run)
-
-
-SIM_PARAMS = dict(
-    cfg=lambda w: _sim_params(w)["cfg"],
-    until=lambda w: _sim_params(w)["until"],
-)
-
-
 rule gap:
     """Gap opening with a planet on a fixed orbit: reference, nu and H/r sweeps, XSPH off."""
     input:
