@@ -48,7 +48,10 @@ command -v slurmctld >/dev/null || die "slurmctld not found: run cluster/install
 
 node_state() { sinfo -h -N -n "$HOST" -o '%T' 2>/dev/null | head -n1; }
 
-if [ "${SLURM_FORCE_RESTART:-0}" != 1 ] && scontrol ping 2>/dev/null | grep -q UP; then
+pid_alive() { [ -s "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
+
+if [ "${SLURM_FORCE_RESTART:-0}" != 1 ] && scontrol ping 2>/dev/null | grep -q UP \
+        && pid_alive "$RUN_DIR/slurmd.pid" && pid_alive "$RUN_DIR/slurmdbd.pid"; then
     st="$(node_state || true)"
     case "$st" in
         idle*|mixed*|allocated*|completing*)

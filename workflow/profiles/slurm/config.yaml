@@ -25,11 +25,16 @@ default-resources:
   # slurm_account: my_account
   runtime: 30
   mem_mb: 1000
-# Per-rule overrides, e.g. long simulation jobs:
-# set-resources:
-#   simulate:
-#     runtime: 1440
-#     mem_mb: 4000
+# Per-rule runtime (minutes) and memory (MB). A --workflow-profile replaces
+# workflow/profiles/default, so these mirror its set-resources: keep them in
+# sync when rules change.
+set-resources:
+  warm_numba: {mem_mb: 1000, runtime: 10}
+  gap: {mem_mb: 2000, runtime: 600}
+  ring: {mem_mb: 1000, runtime: 120}
+  relax: {mem_mb: 2000, runtime: 600}
+  release: {mem_mb: 2000, runtime: 1440}
+  collect: {mem_mb: 1000, runtime: 10}
 # First status check after this many seconds (plugin default 40; later checks
 # back off by +10 s up to 180 s while no job finishes).
 slurm-init-seconds-before-status-checks: 10
