@@ -58,7 +58,7 @@ class Simulation:
         self.records = {k: [] for k in ("time", "x", "y", "vx", "vy", "m", "a", "e", "accreted",
                                         "disc_mass", "lost_inner", "lost_outer", "lz", "n", "dt")}
         self.events = {"time": [], "planet": [], "mass": []}
-        self.profiles = {"time": [], "sigma": []}
+        self.profiles = {"time": [], "sigma": [], "sigma_sph": []}
         self.maps = {"time": [], "sigma": []}
         self.next_record = 0.0
         self.next_profile = 0.0
@@ -287,6 +287,14 @@ class Simulation:
             b["x"][k], b["y"][k] = b["x"][0] + float(x), b["y"][0] + float(y)
             b["vx"][k], b["vy"][k] = b["vx"][0] + float(vx), b["vy"][0] + float(vy)
 
+    def _advance_sigma(self, sigma, dsigma, dt):
+        """Continuity over dt as Sigma exp(dt dSigma/dt / Sigma) = Sigma exp(-div dt): second order
+        like the linear update, and Sigma stays positive for any divergence (an edge particle
+        that loses its neighbours no longer drives Sigma through zero). Summation: unchanged."""
+        if self.summation:
+            return sigma
+        return sigma * np.exp(dt * dsigma / sigma)
+
     def step(self):
         """Advance one global timestep (module docstring), then accrete and apply the boundaries."""
         dt = self.dt_next
@@ -294,7 +302,7 @@ class Simulation:
         half = 0.5 * dt
         vx_half = p["vx"] + half * p["ax"]
         vy_half = p["vy"] + half * p["ay"]
-        sig_half = p["sigma"] + half * p["dsigma"] if not self.summation else p["sigma"]
+        sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half)
         p["x"] = p["x"] + dt * (vx_half + p["xsph_x"])
         p["y"] = p["y"] + dt * (vy_half + p["xsph_y"])
         free = self.feels_gas
@@ -307,14 +315,13 @@ class Simulation:
         p["vx"], p["vy"], p["sigma"] = vx_half, vy_half, sig_half
         vx_pred = vx_half + half * p["ax"]
         vy_pred = vy_half + half * p["ay"]
-        sig_pred = sig_half + half * p["dsigma"] if not self.summation else sig_half
+        sig_pred = self._advance_sigma(sig_half, p["dsigma"], half)
         # the evaluation reorders p (including vx_half, ... stored in p) and the predictions
         self._evaluate(vx_pred, vy_pred, sig_pred)
         p = self.p
         p["vx"] = p["vx"] + half * p["ax"]
         p["vy"] = p["vy"] + half * p["ay"]
-        if not self.summation:
-            p["sigma"] = p["sigma"] + half * p["dsigma"]
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
         self.step_count += 1
@@ -387,8 +394,11 @@ class Simulation:
     def _profile(self):
         p, b = self.p, self.b
         sig = diagnostics.azimuthal_profile(p["x"], p["y"], p["m"], self.r_edges, centre=(b["x"][0], b["y"][0]))
+        sig_sph = diagnostics.azimuthal_profile_sph(p["x"], p["y"], p["sigma"], self.r_edges,
+                                                    centre=(b["x"][0], b["y"][0]))
         self.profiles["time"].append(self.t)
         self.profiles["sigma"].append(np.asarray(sig, dtype=np.float64))
+        self.profiles["sigma_sph"].append(np.asarray(sig_sph, dtype=np.float64))
 
     def _map(self):
         p = self.p
@@ -493,8 +503,9 @@ class Simulation:
         nbin = self.r_edges.size - 1
         data["r_edges"] = ("r_edge", self.r_edges)
         data["prof_time"] = ("profile", np.asarray(self.profiles["time"], dtype=np.float64))
-        data["prof_sigma"] = (("profile", "r_bin"),
-                              np.asarray(self.profiles["sigma"], dtype=np.float64).reshape(-1, nbin))
+        for key in ("sigma", "sigma_sph"):
+            data[f"prof_{key}"] = (("profile", "r_bin"),
+                                   np.asarray(self.profiles[key], dtype=np.float64).reshape(-1, nbin))
         npix = self.cfg["output"]["map_pixels"]
         data["map_time"] = ("map", np.asarray(self.maps["time"], dtype=np.float64))
         data["map_sigma"] = (("map", "map_y", "map_x"),
@@ -556,7 +567,9 @@ class Simulation:
         sim.events = {"time": list(ds["acc_time"].values), "planet": list(ds["acc_planet"].values),
                       "mass": list(ds["acc_mass"].values)}
         if ds["r_edges"].size == sim.r_edges.size and np.allclose(ds["r_edges"].values, sim.r_edges):
-            sim.profiles = {"time": list(ds["prof_time"].values), "sigma": [row for row in ds["prof_sigma"].values]}
+            sim.profiles = {"time": list(ds["prof_time"].values),
+                            "sigma": [row for row in ds["prof_sigma"].values],
+                            "sigma_sph": [row for row in ds["prof_sigma_sph"].values]}
         if ds["map_sigma"].shape[1:] == (cfg["output"]["map_pixels"],) * 2:
             sim.maps = {"time": list(ds["map_time"].values), "sigma": [g for g in ds["map_sigma"].values]}
         sim._cs = sim._div = sim._vsig = None

@@ -1,0 +1,134 @@
+"""The viscous ring test (paper appendix A): run variants, errors and effective viscosities.
+
+Shared by the tests, the benchmarks and the figures, so a number quoted anywhere is computed
+one way. Times in seconds, radii in R0, Sigma in M/R0^2 where stated; code units otherwise.
+
+Effective shear viscosity of a term, two ways:
+  - from the spreading: fit tau(t) of the analytic Lynden-Bell & Pringle profile to the
+    simulated SPH profile; nu_eff = (tau_fit(t) - tau_fit(0)) R0^2 / (12 t);
+  - from the torque: the z torque that the term exerts on all gas inside R0, divided by the
+    torque of the physical shear term with nu0 on the same particles (the viscous angular
+    momentum flux through R0 is proportional to nu), nu_eff / nu0 at one instant.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from . import analytic, units
+from .config import validate
+from .hydro import force_pass, gradient_pass, shear_tensor
+from .neighbours import neighbour_list
+
+#: the variants of Figs. A.1, A.2, A.3, A.5 and the scheme with no viscosity at all
+VARIANTS = {
+    "nu": {"nu": 1.0e15, "bulk": False, "xsph": False, "mg": False},
+    "nu_bulk_xsph": {"nu": 1.0e15, "bulk": True, "xsph": True, "mg": False},
+    "bulk": {"nu": 0.0, "bulk": True, "xsph": False, "mg": False},
+    "mg_beta1": {"nu": 0.0, "bulk": False, "xsph": False, "mg": True, "mg_alpha": 0.0, "mg_beta": 1.0},
+    "none": {"nu": 0.0, "bulk": False, "xsph": False, "mg": False},
+}
+
+NU0_CGS = 1.0e15
+
+
+def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, t_end_s: float = 6e5,
+                **ring_overrides) -> dict:
+    """Validated parameters of one ring variant (profiles every t_end/2, 30 bins over 0.5-2 R0)."""
+    ring = {"n_particles": n_particles, "x_min": 0.5, "x_max": 1.5}
+    ring.update(ring_overrides)
+    cfg = {
+        "name": f"ring_{variant}", "setup": "ring", "ring": ring,
+        "viscosity": dict(VARIANTS[variant]),
+        "sph": {"n_neighbours": n_neighbours},
+        "output": {"time_unit": "s", "checkpoint_every": t_end_s, "record_every": t_end_s / 4,
+                   "profile_every": t_end_s / 2, "profile_bins": 30, "progress_every": 1e9},
+    }
+    cfg = validate(cfg)
+    r0 = cfg["ring"]["r0"]
+    cfg["output"]["profile_r_min"], cfg["output"]["profile_r_max"] = 0.5 * r0, 2.0 * r0
+    return validate(cfg)
+
+
+def analytic_tau(cfg: dict, t_code: float, nu_cgs: float = NU0_CGS) -> float:
+    """tau = tau0 + 12 nu t / R0^2 for the configured ring."""
+    return cfg["ring"]["tau0"] + analytic.ring_tau(t_code, units.nu_cgs_to_code(nu_cgs), cfg["ring"]["r0"])
+
+
+def profile_model(cfg: dict, r_centres: np.ndarray, tau: float) -> np.ndarray:
+    r0 = cfg["ring"]["r0"]
+    return analytic.viscous_ring_sigma(r_centres / r0, tau, cfg["ring"]["mass"], r0)
+
+
+def l1_error(cfg: dict, r_centres: np.ndarray, sigma: np.ndarray, tau: float) -> float:
+    """sum |Sigma_sph - Sigma_analytic| / sum Sigma_analytic over the bins (empty bins count as 0)."""
+    ana = profile_model(cfg, r_centres, tau)
+    return float(np.sum(np.abs(np.nan_to_num(sigma) - ana)) / np.sum(ana))
+
+
+def fit_tau(cfg: dict, r_centres: np.ndarray, sigma: np.ndarray) -> float:
+    """tau of the analytic profile closest (L1) to the simulated one."""
+    sig = np.nan_to_num(sigma)
+
+    def cost(tau):
+        return float(np.sum(np.abs(sig - profile_model(cfg, r_centres, tau))))
+
+    res = minimize_scalar(cost, bounds=(0.2 * cfg["ring"]["tau0"], 10 * cfg["ring"]["tau0"]),
+                          method="bounded", options={"xatol": 1e-6})
+    return float(res.x)
+
+
+def torque_ratios(sim) -> dict:
+    """Torque on the gas inside R0 by each dissipative term, over that of nu0 shear (same state)."""
+    p = sim.p
+    x, y, vx, vy, m, sig, h = (p[k] for k in ("x", "y", "vx", "vy", "m", "sigma", "h"))
+    start, nbr = neighbour_list(x, y, h)
+    _, _, div, vgrad, _, _ = gradient_pass(x, y, vx, vy, m, sig, h, start, nbr, True, False)
+    r2 = (x - sim.b["x"][0]) ** 2 + (y - sim.b["y"][0]) ** 2
+    cs = np.sqrt(sim.h_over_r ** 2 * sim.m_star / np.sqrt(r2))
+    tau = shear_tensor(vgrad, units.nu_cgs_to_code(NU0_CGS), sig)
+    no_pressure = np.zeros_like(x)
+    inner = r2 < sim.cfg["ring"]["r0"] ** 2
+    terms = {"nu0": (True, False, 0.5, False, 0.0, 0.0),
+             "bulk": (False, True, sim.cfg["viscosity"]["bulk_f"], False, 0.0, 0.0),
+             "mg_beta1": (False, False, 0.5, True, 0.0, 1.0)}
+    torque = {}
+    for name, switches in terms.items():
+        ax, ay, _ = force_pass(x, y, vx, vy, m, sig, h, no_pressure, div, tau, cs, start, nbr, *switches)
+        torque[name] = float(np.sum((m * (x * ay - y * ax))[inner]))
+    return {name: value / torque["nu0"] for name, value in torque.items()}
+
+
+def run_ring(variant: str, n_particles: int = 10000, t_end_s: float = 6e5, sample_torque=False, **kw):
+    """Run one variant to t_end_s; returns a dict with times [s], profiles, taus, L1 errors."""
+    from .simulation import Simulation
+
+    cfg = ring_config(variant, n_particles=n_particles, t_end_s=t_end_s, **kw)
+    sim = Simulation.from_config(cfg, log=lambda msg: None)
+    t_end = t_end_s * sim.time_unit
+    torques = []
+    while sim.t < t_end:
+        sim.step()
+        sim._outputs_due()
+        if sample_torque and sim.step_count % 50 == 0:
+            torques.append(torque_ratios(sim))
+    rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+    nu_cgs = cfg["viscosity"]["nu"]
+    out = {"cfg": cfg, "r": rc, "time_s": [], "sigma": [], "tau_analytic": [], "tau_fit": [], "l1": [],
+           "steps": sim.step_count, "torques": torques}
+    for t, sig in zip(sim.profiles["time"], sim.profiles["sigma_sph"]):
+        tau_a = analytic_tau(cfg, t, nu_cgs)
+        out["time_s"].append(units.code_to_seconds(t))
+        out["sigma"].append(sig)
+        out["tau_analytic"].append(tau_a)
+        out["tau_fit"].append(fit_tau(cfg, rc, sig))
+        out["l1"].append(l1_error(cfg, rc, sig, tau_a))
+    return out
+
+
+def effective_nu_from_spreading(result: dict) -> float:
+    """nu_eff / nu0 from the fitted spreading between the first and the last profile."""
+    cfg = result["cfg"]
+    dt = (result["time_s"][-1] - result["time_s"][0])
+    tau_nu0 = analytic_tau(cfg, units.seconds_to_code(dt)) - cfg["ring"]["tau0"]
+    return (result["tau_fit"][-1] - result["tau_fit"][0]) / tau_nu0
