@@ -24,7 +24,8 @@ n_particles            (time)                      1
 angular_momentum       (time)                      Msun AU^2 / yr
 time_profile           (time_profile)              yr (+ time_profile_orbits, time_profile_s)
 r                      (r)                         AU (bin centres; r_bounds (r, nv))
-sigma                  (time_profile, r)           g/cm^2 (azimuthal average)
+sigma                  (time_profile, r)           g/cm^2 (azimuthal average: mass / annulus area)
+sigma_sph              (time_profile, r)           g/cm^2 (mean particle SPH Sigma per annulus; if recorded)
 time_map               (time_map)                  yr (+ time_map_orbits, time_map_s)
 x, y                   (x), (y)                    AU (pixel centres)
 sigma_map              (time_map, y, x)            g/cm^2
@@ -145,7 +146,11 @@ def collect(ds: xr.Dataset, source: str = "") -> xr.Dataset:
     coords["r"] = _var(("r",), 0.5 * (edges[1:] + edges[:-1]), "AU", "radius (bin centre)", bounds="r_bounds", axis="X")
     data["r_bounds"] = (("r", "nv"), np.stack([edges[:-1], edges[1:]], axis=1), {"units": "AU", "long_name": "radial bin edges"})
     data["sigma"] = _var(("time_profile", "r"), units.sigma_code_to_cgs(ds["prof_sigma"].values), "g cm-2",
-                         "azimuthally averaged surface density", standard_name="surface_density")
+                         "azimuthally averaged surface density (mass per annulus / annulus area)",
+                         standard_name="surface_density")
+    if "prof_sigma_sph" in ds:
+        data["sigma_sph"] = _var(("time_profile", "r"), units.sigma_code_to_cgs(ds["prof_sigma_sph"].values),
+                                 "g cm-2", "mean SPH surface density of the particles in each annulus")
 
     # maps
     ext = np.asarray(ds.attrs["map_extent"], dtype=np.float64)
