@@ -1,0 +1,193 @@
+"""The Snakemake workflow: dry runs of every profile, the config schema's refusals, resuming a
+killed run (SIGTERM and SIGKILL) and a smoke run of the `tiny` profile that draws every figure,
+the summary and the report. Each test works in a temporary copy of the workflow."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+PROFILES = ["tiny", "quick", "figures", "paper"]
+FIGS = [f"fig{i}" for i in range(1, 10)] + [f"figA{i}" for i in range(1, 6)]
+
+pytestmark = pytest.mark.skipif(not Path(SNAKEMAKE).exists(), reason="snakemake not installed in the venv")
+
+
+def _env():
+    env = dict(os.environ)
+    env.setdefault("NUMBA_CACHE_DIR", str(REPO / ".numba_cache"))
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    return env
+
+
+def _copy(tmp_path):
+    dest = tmp_path / "wf"
+    dest.mkdir()
+    shutil.copy(REPO / "Snakefile", dest)
+    for sub in ("workflow", "params"):
+        shutil.copytree(REPO / sub, dest / sub, symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__", ".snakemake"))
+    os.symlink("workflow/profiles", dest / "profiles")
+    return dest
+
+
+def _smk(wd, *args, timeout=600):
+    return subprocess.run([SNAKEMAKE, *args], cwd=wd, env=_env(), capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def wf(tmp_path_factory):
+    return _copy(tmp_path_factory.mktemp("dry"))
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_dry_run_every_profile(wf, profile):
+    res = _smk(wf, "-n", "--config", f"profile={profile}")
+    assert res.returncode == 0, res.stdout + res.stderr
+    out = res.stdout + res.stderr
+    for rule in ["warm_numba", "gap", "ring", "relax", "release", "collect", "summary"] + FIGS:
+        assert f"rule {rule}:" in out or f"localrule {rule}:" in out, rule
+    assert out.count("rule gap:") == 6          # reference + 2 nu + 2 H/r + XSPH off (shared reference)
+    assert out.count("rule release:") == 3      # two migration branches from one relaxation, two planets
+    assert out.count("rule ring:") == 4
+
+
+def test_one_figure_runs_only_its_runs(wf):
+    res = _smk(wf, "-n", "results/figures/fig3.png")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    runs = sorted(line.split("run=")[1].strip() for line in out.splitlines() if "wildcards: run=" in line)
+    assert runs == sorted(["gap_nu1_h0.05", "gap_nu2_h0.05", "gap_nu4_h0.05"] * 2)  # simulate + collect
+
+
+@pytest.mark.parametrize("override, key", [
+    ("bogus_key=1", "bogus_key"),
+    ("profile=huge", "profile"),
+    ("nu0=-1", "nu0"),
+    ("sweeps={nu_factor: [1, -2], h_over_r: [0.05]}", "nu_factor"),
+    ("sweeps={nu_factor: [1], h_over_r: [0.05], extra: [1]}", "extra"),
+])
+def test_config_schema_refuses(wf, override, key):
+    t0 = time.monotonic()
+    res = _smk(wf, "-n", "--config", override)
+    out = res.stdout + res.stderr
+    assert res.returncode != 0, out
+    assert key in out
+    assert "rule gap:" not in out                # stopped before building any job
+    assert time.monotonic() - t0 < 60
+
+
+def test_run_definition_refused_with_field_named(tmp_path):
+    wd = _copy(tmp_path)
+    runs = yaml.safe_load((wd / "params/runs.yaml").read_text())
+    runs["runs"]["ring_bulk"]["set"]["viscosity"]["bulk_ff"] = 0.5
+    (wd / "params/runs.yaml").write_text(yaml.safe_dump(runs))
+    res = _smk(wd, "-n")
+    out = res.stdout + res.stderr
+    assert res.returncode != 0
+    assert "ring_bulk" in out and "viscosity.bulk_ff" in out
+
+
+def _restarts(wd, run):
+    return sorted((wd / "results/runs" / run / "restart").glob("*/restart_*.nc"))
+
+
+def _wait_for(pred, timeout):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_killed_run_resumes_to_the_same_result(tmp_path):
+    """SIGTERM (a cluster's walltime) and SIGKILL (a crash) mid-run; the rerun resumes."""
+    wd = _copy(tmp_path)
+    prof_path = wd / "params/profiles/tiny.yaml"
+    prof = yaml.safe_load(prof_path.read_text())
+    prof["groups"]["gap"]["until"] = 6.0
+    prof["groups"]["gap"]["set"]["output"]["checkpoint_every"] = 0.25
+    prof_path.write_text(yaml.safe_dump(prof))
+    run = "gap_nu1_h0.1"
+    target = f"results/runs/{run}/final.nc"
+
+    def start():
+        return subprocess.Popen([SNAKEMAKE, "--cores", "1", "--config", "profile=tiny", target], cwd=wd, env=_env(),
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+    # SIGTERM to the whole job (as SLURM does at the walltime): sphcore writes a restart file
+    proc = start()
+    assert _wait_for(lambda: len(_restarts(wd, run)) >= 1, 120), "no restart file appeared"
+    os.killpg(proc.pid, signal.SIGTERM)
+    proc.wait(60)
+    assert not (wd / target).exists()
+    log = (wd / f"results/logs/simulate/{run}.log").read_text()
+    assert "stopped by SIGTERM" in log
+    n_before = max(int(p.stem.split("_")[1]) for p in _restarts(wd, run))
+
+    # SIGKILL of everything (a node crash): nothing is written, the newest intact file survives
+    proc = start()
+    assert _wait_for(lambda: max(int(p.stem.split("_")[1]) for p in _restarts(wd, run)) > n_before, 120)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(60)
+    assert not (wd / target).exists()
+    _smk(wd, "--unlock")
+
+    res = _smk(wd, "--cores", "1", "--config", "profile=tiny", target)
+    assert res.returncode == 0, res.stdout + res.stderr
+    log = (wd / f"results/logs/simulate/{run}.log").read_text()
+    assert log.count("resuming from") == 2
+
+    # the same run without interruption, straight through sphcore, ends in the same state
+    params = next((wd / "results/runs" / run / "restart").glob("*/params.yaml"))
+    ref_dir = tmp_path / "uninterrupted"
+    subprocess.run([sys.executable, "-m", "sphcore", "run", str(params), "--until", "6.0", "--out", str(ref_dir)],
+                   env=dict(_env(), NUMBA_NUM_THREADS="1"), check=True, capture_output=True, timeout=300)
+    ref = xr.open_dataset(sorted(ref_dir.glob("restart_*.nc"))[-1])
+    got = xr.open_dataset(wd / target)
+    assert int(got.attrs["step"]) == int(ref.attrs["step"])
+    for name in ("gas_x", "gas_y", "gas_vx", "gas_vy", "rec_disc_mass"):
+        np.testing.assert_array_equal(got[name].values, ref[name].values)
+
+
+def test_tiny_profile_end_to_end(tmp_path):
+    wd = _copy(tmp_path)
+    t0 = time.monotonic()
+    res = _smk(wd, "--cores", "2", "--config", "profile=tiny")
+    wall = time.monotonic() - t0
+    assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
+    for fig in FIGS:
+        png = wd / f"results/figures/{fig}.png"
+        assert png.exists() and png.stat().st_size > 5000, fig
+    md = (wd / "results/summary.md").read_text()
+    assert "Profile `tiny`" in md and "4.27" in md and "0.18; 0.1" in md
+    csv = (wd / "results/summary.csv").read_text().splitlines()
+    assert csv[0].startswith("quantity,paper,this_run,run,profile")
+    assert len(csv) > 15
+    # the collected files: physical units and provenance
+    ds = xr.open_dataset(wd / "results/collected/migration_growing.nc")
+    for var, unit in (("sigma", "g cm-2"), ("a", "AU"), ("mass", "Mjup"), ("accretion_rate", "Mjup/yr"),
+                      ("disc_mass", "Msun"), ("mass_lost_inner", "Msun"), ("time", "yr")):
+        assert ds[var].attrs["units"] == unit and ds[var].attrs["long_name"]
+    assert ds.attrs["sphcore_version"] and "planets" in yaml.safe_load(ds.attrs["config"])
+    assert ds.attrs["time_offset_yr"] > 0           # released from the relaxation's final state
+    ref = xr.open_dataset(wd / "results/collected/gap_nu1_h0.05.nc")
+    nu2 = xr.open_dataset(wd / "results/collected/gap_nu2_h0.05.nc")
+    assert ref.sizes["time_map"] == 2 and nu2.sizes["time_map"] == 0   # maps only where a figure needs them
+    # nothing left to do; the report gathers the figures
+    res = _smk(wd, "-n", "--config", "profile=tiny")
+    assert "Nothing to be done" in res.stdout + res.stderr
+    res = _smk(wd, "--report", "results/report.html", "--config", "profile=tiny")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (wd / "results/report.html").stat().st_size > 10000
+    print(f"tiny profile end to end: {wall:.0f} s")
