@@ -91,7 +91,9 @@ def polar_panel(ax, fig, ds, t_orbits, title=""):
         rr = roche_radius(mp, np.hypot(xp, yp))
         ang = np.linspace(0, 2 * np.pi, 200)
         cx, cy = xp + rr * np.cos(ang), yp + rr * np.sin(ang)
-        ax.plot(np.hypot(cx, cy), np.mod(np.arctan2(cy, cx), 2 * np.pi), "r-", lw=0.8)
+        cr, cphi = np.hypot(cx, cy), np.mod(np.arctan2(cy, cx), 2 * np.pi)
+        wrap = np.flatnonzero(np.abs(np.diff(cphi)) > np.pi) + 1   # break the curve at phi = 0 / 2 pi
+        ax.plot(np.insert(cr, wrap, np.nan), np.insert(cphi, wrap, np.nan), "r-", lw=0.8)
     ax.set_xlabel("Distance to central object [AU]")
     ax.set_ylabel("Azimuth [rad]")
     ax.set_title(title or f"after {float(ds['time_map_orbits'][i]):.3g} orbits")
