@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import math
 import numbers
+import re
 
 import yaml
 
@@ -140,7 +141,10 @@ def _check_leaf(path, value, spec):
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ConfigError(f"{path}: must be a number, got {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ConfigError(f"{path}: must be finite, got an integer beyond the float range") from None
         if not math.isfinite(value):
             raise ConfigError(f"{path}: must be finite, got {value!r}")
         return value
@@ -208,6 +212,17 @@ def _check_physics(cfg):
     if any(t < 0 for t in cfg["output"]["map_times"]):
         raise ConfigError("output.map_times: times must be >= 0")
 
+    out = cfg["output"]
+    if out["profile_r_max"] and out["profile_r_min"] >= out["profile_r_max"]:
+        raise ConfigError(f"output.profile_r_min: must be < output.profile_r_max, got "
+                          f"{out['profile_r_min']} >= {out['profile_r_max']}")
+    if (out["time_unit"] == "orbits" and out["t_ref_radius"] == 0 and cfg["setup"] == "disc"
+            and not cfg["planets"]):
+        raise ConfigError("output.t_ref_radius: needed (> 0) for time_unit 'orbits' in a disc without planets")
+    for section in ("disc", "ring"):
+        if cfg[section]["seed"] < 0:
+            raise ConfigError(f"{section}.seed: must be >= 0, got {cfg[section]['seed']}")
+
     if cfg["setup"] == "disc":
         d = cfg["disc"]
         for field in ("disc.r_in", "disc.r_out", "disc.mass"):
@@ -254,11 +269,25 @@ def validate(user: dict) -> dict:
     return _check_physics(cfg)
 
 
+class _Loader(yaml.SafeLoader):
+    """YAML loader that reads 1e15 as a float (PyYAML's YAML 1.1 resolver needs a dot: 1.0e+15)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
 def load_config(path) -> dict:
     """Read and validate a YAML parameter file (physical units)."""
     try:
         with open(path) as fh:
-            user = yaml.safe_load(fh)
+            user = yaml.load(fh, Loader=_Loader)
     except FileNotFoundError:
         raise ConfigError(f"parameter file not found: {path}") from None
     except yaml.YAMLError as exc:

@@ -453,8 +453,8 @@ class Simulation:
                 self.step()
                 self._outputs_due()
                 if self.t >= self.next_checkpoint:
-                    path = self.write_checkpoint(out_dir, keep)
                     self.next_checkpoint += every
+                    path = self.write_checkpoint(out_dir, keep)
                 now = wallclock.monotonic()
                 if now - last_progress >= out["progress_every"]:
                     last_progress = now
@@ -487,6 +487,11 @@ class Simulation:
         data = {f"gas_{k}": ("particle", p[k]) for k in GAS_FIELDS}
         for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted"):
             data[f"body_{k}"] = ("body", b[k])
+        orbit = np.full((self.n_planets, 5), np.nan)
+        for k, orb in enumerate(self.fixed_orbit):
+            if orb is not None:
+                orbit[k] = orb
+        data["fixed_orbit"] = (("planet", "orbit_element"), orbit)   # a, e, mu, pomega, t_peri
         r = self.records
         nrec = len(r["time"])
         npl = self.n_planets
@@ -544,6 +549,9 @@ class Simulation:
                                          + ", ".join(changed) + " (start a new run with --init-from instead)")
         sim = cls(cfg, log)
         sim._load_state(ds)
+        # the prescribed orbits as they were (re-deriving them from the state differs in the last bits)
+        sim.fixed_orbit = [None if np.isnan(row[0]) else tuple(float(v) for v in row)
+                           for row in ds["fixed_orbit"].values.reshape(sim.n_planets, 5)]
         a = ds.attrs
         sim.t, sim.t_offset, sim.step_count, sim.dt_next = float(a["t"]), float(a["t_offset"]), int(a["step"]), float(a["dt_next"])
         sim.lost_inner, sim.lost_outer = float(a["lost_inner"]), float(a["lost_outer"])
