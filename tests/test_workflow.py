@@ -122,7 +122,7 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     target = f"results/runs/{run}/final.nc"
 
     def start():
-        return subprocess.Popen([SNAKEMAKE, "--cores", "1", "--config", "profile=tiny", target], cwd=wd, env=_env(),
+        return subprocess.Popen([SNAKEMAKE, target, "--cores", "1", "--config", "profile=tiny"], cwd=wd, env=_env(),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
 
     # SIGTERM to the whole job (as SLURM does at the walltime): sphcore writes a restart file
@@ -141,12 +141,14 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(60)
     assert not (wd / target).exists()
+    assert "resuming from" in (wd / f"results/logs/simulate/{run}.log").read_text()
     _smk(wd, "--unlock")
 
-    res = _smk(wd, "--cores", "1", "--config", "profile=tiny", target)
+    res = _smk(wd, target, "--cores", "1", "--config", "profile=tiny")  # targets before --config
     assert res.returncode == 0, res.stdout + res.stderr
-    log = (wd / f"results/logs/simulate/{run}.log").read_text()
-    assert log.count("resuming from") == 2
+    assert "resuming from" in (wd / f"results/logs/simulate/{run}.log").read_text()
+    history = next((wd / "results/runs" / run / "restart").glob("*/history.log")).read_text()
+    assert "stopped by SIGTERM" in history and history.count("resuming from") >= 1
 
     # the same run without interruption, straight through sphcore, ends in the same state
     params = next((wd / "results/runs" / run / "restart").glob("*/params.yaml"))

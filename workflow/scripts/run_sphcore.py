@@ -9,7 +9,8 @@ The restart folder is not a declared output (Snakemake deletes declared outputs 
 its key hashes the parameters (without the end time, so a longer --until continues the run) and
 the starting state, so a changed run never resumes from a stale file. SIGTERM/SIGINT are passed
 on to sphcore, which writes a restart file and exits 143/130. At the end the final restart file
-is hard-linked (or copied) atomically to the declared output.
+is hard-linked (or copied) atomically to the declared output. Each attempt's log is also appended
+to <restart folder>/history.log (Snakemake replaces the job log on a rerun).
 """
 import hashlib
 import json
@@ -54,6 +55,14 @@ if init:
 env = dict(os.environ, NUMBA_NUM_THREADS=str(sm.threads), OMP_NUM_THREADS=str(sm.threads),
            NUMBA_CACHE_DIR=NUMBA_CACHE)
 
+
+
+def keep_history():
+    """Snakemake replaces the job's log on a rerun: append each attempt to history.log too."""
+    with open(sm.log[0]) as src, open(os.path.join(restart_dir, "history.log"), "a") as dst:
+        dst.write(src.read())
+
+
 with open(sm.log[0], "a") as log:
     numba_warm.ensure_warm(NUMBA_CACHE, sm.threads, log)
     log.write(f"$ NUMBA_NUM_THREADS={sm.threads} {' '.join(cmd)}\n")
@@ -73,6 +82,8 @@ with open(sm.log[0], "a") as log:
             continue
     if rc != 0:
         log.write(f"sphcore run exited with {rc}; restart files kept in {restart_dir}\n")
+        log.flush()
+        keep_history()
         sys.exit(rc)
     found = io.newest_good_checkpoint(restart_dir, log=lambda m: log.write(m + "\n"))
     if not found:
@@ -90,3 +101,5 @@ with open(sm.log[0], "a") as log:
         shutil.copyfile(src, tmp)
     os.replace(tmp, out_path)
     log.write(f"final state: {src} -> {out_path}\n")
+    log.flush()
+    keep_history()
