@@ -29,8 +29,9 @@ import xarray as xr
 
 from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
-from .hydro import density_sum, force_pass, gradient_pass, shear_tensor
-from .neighbours import morton_order, neighbour_list
+from .hydro import shear_tensor
+from .leafpass import leaf_candidates, leaf_density, leaf_force, leaf_gradient
+from .neighbours import morton_order
 from .timestep import particle_timesteps
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
@@ -203,14 +204,15 @@ class Simulation:
         nnb = self.cfg["sph"]["n_neighbours"]
         h_max = self.cfg["sph"]["h_max"]
         h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
-        start, nbr = neighbour_list(x, y, h)
+        # leaf-buffered passes (leafpass.py): no neighbour list, pairs inside the support of h
         if self.summation:
-            sigma = density_sum(x, y, m, h, start, nbr)
+            sigma = leaf_density(x, y, m, h, *leaf_candidates(x, y, h))
             h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
             p["sigma"] = sigma
         p["h"] = h
-        _, dsigma, div, vgrad, xsph, n_nb = gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr,
-                                                          self.want_shear, self.want_xsph)
+        cand = leaf_candidates(x, y, h)
+        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
+                                                       self.want_shear, self.want_xsph)
         rx, ry = x - b["x"][0], y - b["y"][0]
         r_star = np.sqrt(rx * rx + ry * ry)
         cs2 = self.h_over_r ** 2 * self.m_star / r_star
@@ -218,7 +220,7 @@ class Simulation:
         pressure = cs2 * sigma
         tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
         vis = self.cfg["viscosity"]
-        ax, ay, vsig = force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr,
+        ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *cand,
                                   self.want_shear, self.want_bulk, vis["bulk_f"],
                                   self.want_mg, vis["mg_alpha"], vis["mg_beta"])
         roche = self.roche_radii()

@@ -1,0 +1,279 @@
+"""The production SPH passes: leaf-buffered, branch-free, vectorised pair sums (gather form).
+
+Same equations as `hydro.py` (PHYSICS.md; the docstrings of `hydro.gradient_pass`,
+`hydro.force_pass` and `hydro.density_sum` state them), evaluated without a neighbour list:
+
+  - the particles are sorted along the Z curve and grouped into tree leaves of LEAF
+    consecutive particles (`neighbours.build_tree`); one tree walk per leaf gives the leaves
+    that can hold a neighbour of any of its particles (box distance < hmax_L + hmax_K);
+  - for each leaf, the candidates' fields are copied into small contiguous buffers, and every
+    particle i of the leaf sums over the whole buffer with a branch-free M4 kernel,
+        w(q) = 1/4 (2 - q)_+^3 - (1 - q)_+^3,   dw/dq = 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2,
+    which is exactly zero for q >= 2: pairs outside the support (and i itself, where r = 0
+    makes grad W = 0) add nothing, so no distance test or list is needed and the loop
+    vectorises (SIMD over candidates);
+  - the neighbour set is therefore {j : r_ij < h_i + h_j} with the h used in the kernel
+    (the list-based passes truncate the kernel at the support of the h the list was built
+    with, which differs when summation density updates h).
+
+Determinism: row i is written by one thread only and its sums run over the buffer in a fixed
+order, so the result does not depend on the number of threads; the sums are vectorised
+(`fastmath` reassociation only: no approximate divides or square roots, NaN/inf kept), so
+they differ from the scalar `hydro.py` sums in the last bits but are bitwise reproducible with
+the same compiled code (restarts reproduce uninterrupted runs exactly).
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import SIGMA_2D
+from .neighbours import LEAF, _leaf_candidates, build_tree
+
+FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
+CHUNK = 4                               # leaves per parallel work item
+TINY = 1e-300                           # r floor: grad W ~ dW/dr (r_i - r_j)/r is 0 at r = 0
+
+
+@njit(parallel=True, cache=True)
+def leaf_candidates(x, y, h):
+    """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
+    tree (`neighbours.build_tree`) and the number of leaves at the bottom level p2."""
+    n = x.size
+    box, p2 = build_tree(x, y, h)
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    n_chunk = (n_leaf + 63) // 64
+    cstart = np.zeros(n_leaf + 1, dtype=np.int64)
+    for chunk in prange(n_chunk):
+        buf = np.empty(p2, dtype=np.int64)
+        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+            cstart[leaf + 1] = _leaf_candidates(leaf, box, p2, buf)
+    for leaf in range(n_leaf):
+        cstart[leaf + 1] += cstart[leaf]
+    cleaf = np.empty(cstart[n_leaf], dtype=np.int64)
+    for chunk in prange(n_chunk):
+        buf = np.empty(p2, dtype=np.int64)
+        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+            c = _leaf_candidates(leaf, box, p2, buf)
+            cleaf[cstart[leaf]:cstart[leaf] + c] = buf[:c]
+    return cstart, cleaf, box, p2
+
+
+@njit(inline="always", cache=True)
+def _near(xi, yi, reach, box, k):
+    """Can node k hold a particle within reach + hmax_k of (xi, yi)?"""
+    dx = max(box[k, 0] - xi, 0.0, xi - box[k, 1])
+    dy = max(box[k, 2] - yi, 0.0, yi - box[k, 3])
+    r = reach + box[k, 4]
+    return dx * dx + dy * dy < r * r
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
+    """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
+    the j = i candidate)."""
+    n = x.size
+    n_leaf = cstart.size - 1
+    sigma = np.empty(n)
+    for leaf in prange(n_leaf):
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            xi = x[i]
+            yi = y[i]
+            hi = h[i]
+            s = 0.0
+            for c in range(cstart[leaf], cstart[leaf + 1]):
+                other = cleaf[c]
+                if not _near(xi, yi, hi, box, p2 + other):
+                    continue
+                for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    r = math.sqrt(dx * dx + dy * dy)
+                    inv = 2.0 / (hi + h[j])
+                    q = r * inv
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+            sigma[i] = SIGMA_2D * s
+    return sigma
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradient, want_xsph):
+    """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
+
+    The quantities of `hydro.gradient_pass` (without its density sum): dsigma, div,
+    vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb.
+    """
+    n = x.size
+    n_leaf = cstart.size - 1
+    dsigma = np.empty(n)
+    div = np.empty(n)
+    vgrad = np.zeros((n, 2, 2)) if want_gradient else np.zeros((1, 2, 2))
+    xsph = np.zeros((n, 2)) if want_xsph else np.zeros((1, 2))
+    n_nb = np.empty(n, dtype=np.int32)
+    vol = m / sigma
+    for leaf in prange(n_leaf):
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            xi = x[i]
+            yi = y[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            hi = h[i]
+            si = sigma[i]
+            drate = 0.0
+            gxx = 0.0
+            gxy = 0.0
+            gyx = 0.0
+            gyy = 0.0
+            cx = 0.0
+            cy = 0.0
+            cnt = 0
+            for c in range(cstart[leaf], cstart[leaf + 1]):
+                other = cleaf[c]
+                if not _near(xi, yi, hi, box, p2 + other):
+                    continue
+                for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    r2 = dx * dx + dy * dy
+                    r = math.sqrt(r2)
+                    sh = hi + h[j]
+                    inv = 2.0 / sh
+                    q = r * inv
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                    gwx = fac * dx
+                    gwy = fac * dy
+                    dvx = vx[j] - vxi
+                    dvy = vy[j] - vyi
+                    mj = m[j]
+                    drate -= mj * (dvx * gwx + dvy * gwy)
+                    cnt += 1 if r2 < sh * sh else 0
+                    if want_gradient:
+                        vj = vol[j]
+                        gxx += vj * dvx * gwx
+                        gxy += vj * dvx * gwy
+                        gyx += vj * dvy * gwx
+                        gyy += vj * dvy * gwy
+                    if want_xsph:
+                        wx = 2.0 * mj / (si + sigma[j]) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        cx += wx * dvx
+                        cy += wx * dvy
+            dsigma[i] = drate
+            div[i] = -drate / si
+            n_nb[i] = cnt - 1
+            if want_gradient:
+                vgrad[i, 0, 0] = gxx
+                vgrad[i, 0, 1] = gxy
+                vgrad[i, 1, 0] = gyx
+                vgrad[i, 1, 1] = gyy
+            if want_xsph:
+                xsph[i, 0] = cx
+                xsph[i, 1] = cy
+    return dsigma, div, vgrad, xsph, n_nb
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, box, p2,
+               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta):
+    """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
+    Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`."""
+    n = x.size
+    n_leaf = cstart.size - 1
+    ax = np.empty(n)
+    ay = np.empty(n)
+    vsig = np.zeros(n)
+    ps2 = pressure / (sigma * sigma)
+    inv_s = 1.0 / sigma
+    if want_shear:
+        t0 = np.ascontiguousarray(tau[:, 0])
+        t1 = np.ascontiguousarray(tau[:, 1])
+        t2 = np.ascontiguousarray(tau[:, 2])
+    else:
+        t0 = np.zeros(n)
+        t1 = np.zeros(n)
+        t2 = np.zeros(n)
+    for leaf in prange(n_leaf):
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            xi = x[i]
+            yi = y[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            hi = h[i]
+            si = sigma[i]
+            inv_si = inv_s[i]
+            pi_s2 = ps2[i]
+            divi = div[i]
+            ti0 = t0[i]
+            ti1 = t1[i]
+            ti2 = t2[i]
+            csi = cs[i]
+            axi = 0.0
+            ayi = 0.0
+            vmax = 0.0
+            for c in range(cstart[leaf], cstart[leaf + 1]):
+                other = cleaf[c]
+                if not _near(xi, yi, hi, box, p2 + other):
+                    continue
+                j0 = other * LEAF
+                j1 = min(n, (other + 1) * LEAF)
+                if want_mg:
+                    for j in range(j0, j1):
+                        dx = xi - x[j]
+                        dy = yi - y[j]
+                        r2 = dx * dx + dy * dy
+                        r = math.sqrt(r2)
+                        sh = hi + h[j]
+                        inv = 2.0 / sh
+                        q = r * inv
+                        a = max(2.0 - q, 0.0)
+                        b = max(1.0 - q, 0.0)
+                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                        hij = 0.5 * sh
+                        mu = hij * vdotr / (r2 + 0.01 * hij * hij)
+                        c_ij = 0.5 * (csi + cs[j])
+                        pi_ij = (-mg_alpha * c_ij * mu + mg_beta * mu * mu) / (0.5 * (si + sigma[j]))
+                        approach = (vdotr < 0.0) & (r2 < sh * sh)
+                        pi_ij = pi_ij if approach else 0.0
+                        vmax = max(vmax, -mu if approach else 0.0)
+                        g = m[j] * pi_ij * fac
+                        axi -= g * dx
+                        ayi -= g * dy
+                for j in range(j0, j1):
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    r2 = dx * dx + dy * dy
+                    r = math.sqrt(r2)
+                    sh = hi + h[j]
+                    inv = 2.0 / sh
+                    q = r * inv
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                    gwx = fac * dx
+                    gwy = fac * dy
+                    mj = m[j]
+                    coef = -(pi_s2 + ps2[j])
+                    if want_bulk:
+                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                        div_ij = 0.5 * (divi + div[j])
+                        hij = 0.5 * sh
+                        zeta = bulk_f * hij * hij * 0.5 * (si + sigma[j]) * (-div_ij)
+                        dc = zeta * (divi + div[j]) * inv_si * inv_s[j]
+                        coef += dc if (vdotr < 0.0) & (div_ij < 0.0) else 0.0
+                    axi += mj * coef * gwx
+                    ayi += mj * coef * gwy
+                    if want_shear:
+                        cc = mj * inv_si * inv_s[j]
+                        txx = ti0 + t0[j]
+                        txy = ti1 + t1[j]
+                        tyy = ti2 + t2[j]
+                        axi += cc * (txx * gwx + txy * gwy)
+                        ayi += cc * (txy * gwx + tyy * gwy)
+            ax[i] = axi
+            ay[i] = ayi
+            vsig[i] = vmax
+    return ax, ay, vsig

@@ -1,0 +1,74 @@
+"""The production (leaf-buffered, vectorised) SPH passes against the list-based reference passes.
+
+Why: `leafpass.py` evaluates the same sums as `hydro.py` without a neighbour list, with a
+branch-free kernel and reassociated (vectorised) sums. With one h for the list and the kernel
+the pair sets are identical, so every field must agree to rounding; and a row is written by one
+thread in a fixed order, so the results must be bitwise independent of the number of threads.
+"""
+import numba
+import numpy as np
+import pytest
+
+from sphcore import hydro, leafpass
+from sphcore.neighbours import morton_order, neighbour_list
+
+
+def _particles(n=3000, seed=3):
+    rng = np.random.default_rng(seed)
+    r = np.sqrt(rng.uniform(0.3, 1.0, n))
+    phi = rng.uniform(0, 2 * np.pi, n)
+    x, y = r * np.cos(phi), r * np.sin(phi)
+    order = morton_order(x, y)
+    x, y = x[order], y[order]
+    m = np.full(n, 1.0 / n)
+    h = 0.03 * (1 + 0.8 * rng.random(n)) * r ** 0.5     # h varying by ~2x between neighbours
+    vx, vy = -y / r ** 1.5 + 0.01 * rng.standard_normal(n), x / r ** 1.5 + 0.01 * rng.standard_normal(n)
+    return x, y, vx, vy, m, h
+
+
+def _all_leaf(x, y, vx, vy, m, h, mg):
+    cand = leafpass.leaf_candidates(x, y, h)
+    sigma = leafpass.leaf_density(x, y, m, h, *cand)
+    ds, div, vgrad, xsph, n_nb = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h, *cand, True, True)
+    tau = hydro.shear_tensor(vgrad, 1e-5, sigma)
+    cs = 0.05 / np.sqrt(np.hypot(x, y))
+    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *cand,
+                                       True, True, 0.5, mg, 0.3, 1.0)
+    return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
+
+
+def _all_list(x, y, vx, vy, m, h, mg):
+    start, nbr = neighbour_list(x, y, h)
+    sigma = hydro.density_sum(x, y, m, h, start, nbr)
+    _, ds, div, vgrad, xsph, n_nb = hydro.gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, True, True)
+    tau = hydro.shear_tensor(vgrad, 1e-5, sigma)
+    cs = 0.05 / np.sqrt(np.hypot(x, y))
+    ax, ay, vsig = hydro.force_pass(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, start, nbr,
+                                    True, True, 0.5, mg, 0.3, 1.0)
+    return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
+
+
+@pytest.mark.parametrize("mg", [False, True])
+def test_leaf_passes_match_list_passes(mg):
+    parts = _particles()
+    a, b = _all_leaf(*parts, mg), _all_list(*parts, mg)
+    assert np.array_equal(a["n_nb"], b["n_nb"])
+    for key in ("sigma", "ds", "div", "vgrad", "xsph", "ax", "ay", "vsig"):
+        scale = np.max(np.abs(b[key])) or 1.0
+        assert np.max(np.abs(a[key] - b[key])) <= 1e-11 * scale, key
+
+
+def test_leaf_passes_independent_of_thread_count():
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 threads")
+    parts = _particles(n=5000, seed=5)
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = _all_leaf(*parts, False)
+        numba.set_num_threads(2)
+        two = _all_leaf(*parts, False)
+    finally:
+        numba.set_num_threads(old)
+    for key in one:
+        assert np.array_equal(one[key], two[key]), key
