@@ -8,11 +8,12 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from .kernels import w_m4
+
 __all__ = [
     "azimuthal_profile",
     "azimuthal_profile_sph",
     "bin_centres",
-    "kernel_m4_2d",
     "sigma_map",
     "OrbitalElements",
     "orbital_elements",
@@ -65,21 +66,6 @@ def azimuthal_profile_sph(x, y, sigma, r_edges, centre=(0.0, 0.0)):
 
 # ----------------------------------------------------------------------------- maps
 @njit(cache=True)
-def kernel_m4_2d(r, h):
-    """2D cubic B-spline (M4) kernel, PHYSICS.md "Kernel": with q = r/h,
-    W = 10/(7 pi h^2) * {1 - 1.5 q^2 + 0.75 q^3 (q < 1); 0.25 (2 - q)^3 (1 <= q < 2); 0 (q >= 2)}.
-    Integrates to 1 over the plane; support 2h."""
-    q = r / h
-    norm = 10.0 / (7.0 * np.pi * h * h)
-    if q < 1.0:
-        return norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-    elif q < 2.0:
-        t = 2.0 - q
-        return norm * 0.25 * t * t * t
-    return 0.0
-
-
-@njit(cache=True)
 def _sigma_map_scatter(x, y, m, h, x0, y0, dx, dy, nx, ny):
     out = np.zeros((ny, nx))
     for j in range(x.shape[0]):
@@ -96,7 +82,7 @@ def _sigma_map_scatter(x, y, m, h, x0, y0, dx, dy, nx, ny):
                 xc = x0 + (i + 0.5) * dx
                 r = np.sqrt((xc - x[j]) ** 2 + (yc - y[j]) ** 2)
                 if r < supp:
-                    out[k, i] += m[j] * kernel_m4_2d(r, hj)
+                    out[k, i] += m[j] * w_m4(r, hj)
     return out
 
 
@@ -105,7 +91,7 @@ def sigma_map(x, y, m, h, extent, n_pix):
 
         Sigma(r_pix) = sum_j m_j W(|r_pix - r_j|, h_j)
 
-    with the 2D M4 kernel (`kernel_m4_2d`, support 2 h_j), evaluated at pixel centres by a
+    with the 2D M4 kernel (`kernels.w_m4`, support 2 h_j), evaluated at pixel centres by a
     serial numba scatter loop over particles touching only pixels within 2 h_j.
 
     extent = (xmin, xmax, ymin, ymax); n_pix = int (square pixels count per side) or (nx, ny).

@@ -113,9 +113,3 @@ def nbody_energy(bx, by, bvx, bvy, bm):
         for b in range(a + 1, bx.size):
             pot -= bm[a] * bm[b] / math.hypot(bx[a] - bx[b], by[a] - by[b])
     return kin + pot
-
-
-def eggleton_factor(q):
-    """r_R / separation = 0.49 q^{2/3} / (0.6 q^{2/3} + ln(1 + q^{1/3}))  (eq. 24, Eggleton 1983)."""
-    q23 = q ** (2.0 / 3.0)
-    return 0.49 * q23 / (0.6 * q23 + math.log1p(q ** (1.0 / 3.0)))

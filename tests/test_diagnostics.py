@@ -1,12 +1,11 @@
 """Diagnostics (sphcore.diagnostics): orbital elements, profiles, maps, conserved sums."""
 import numpy as np
 import pytest
-from scipy.integrate import quad
 
 from sphcore import units
 from sphcore.analytic import kepler_orbit
 from sphcore.diagnostics import (angular_momentum, azimuthal_profile, azimuthal_profile_sph,
-                                 bin_centres, disc_mass, kernel_m4_2d, linear_momentum,
+                                 bin_centres, disc_mass, linear_momentum,
                                  mass_budget, orbital_elements, sigma_map)
 from sphcore.initial import disc_particles, power_law_sigma0
 
@@ -125,16 +124,6 @@ def test_azimuthal_profile_sph(disc):
 
 
 # ----------------------------------------------------------------------------- maps
-def test_kernel_normalisation():
-    # int 2 pi q W dq = 1 (M4, 10/(7 pi h^2)) to quadrature accuracy 1e-12; W(0) = 10/(7 pi h^2)
-    h = 0.37
-    total = quad(lambda r: 2 * np.pi * r * kernel_m4_2d(r, h), 0, h)[0] + \
-        quad(lambda r: 2 * np.pi * r * kernel_m4_2d(r, h), h, 2 * h)[0]
-    assert total == pytest.approx(1.0, rel=1e-12)
-    assert kernel_m4_2d(0.0, h) == pytest.approx(10 / (7 * np.pi * h * h), rel=1e-15)
-    assert kernel_m4_2d(2 * h, h) == 0.0
-
-
 def test_sigma_map_integrates_to_disc_mass(disc):
     # map covering the whole disc (all kernels inside): sum * pixel area = disc mass.  Here the
     # pixel (0.055 AU) is 0.42 h_min; measured error 1.2e-7 (20k particles with a 0.11 AU
