@@ -189,6 +189,16 @@ def test_tiny_profile_end_to_end(tmp_path):
     # nothing left to do; the report gathers the figures
     res = _smk(wd, "-n", "--config", "profile=tiny")
     assert "Nothing to be done" in res.stdout + res.stderr
+    # changing only a migration branch reruns only that branch (the relaxation is shared)
+    runs = yaml.safe_load((wd / "params/runs.yaml").read_text())
+    runs["runs"]["migration_growing"]["set"]["planets"][0]["accretion_radius"] = 0.4
+    (wd / "runs_changed.yaml").write_text(yaml.safe_dump(runs))
+    res = _smk(wd, "-n", "--config", "profile=tiny", "runs=runs_changed.yaml")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    sims = [line.strip() for line in out.splitlines() if line.startswith(("rule gap:", "rule ring:", "rule relax:",
+                                                                          "rule release:"))]
+    assert sims == ["rule release:"] and "run=migration_growing" in out and "run=migration_relax" not in out
     res = _smk(wd, "--report", "results/report.html", "--config", "profile=tiny")
     assert res.returncode == 0, res.stderr[-3000:]
     assert (wd / "results/report.html").stat().st_size > 10000
