@@ -19,6 +19,10 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/summary.smk"
 
 
+localrules:
+    all,
+
+
 rule all:
     input:
         FIGURES,

@@ -4,7 +4,7 @@
 # ring lattice alias otherwise).
 # Deviations: 4000-12000 particles, 60 neighbours, inner boundary at 2 AU, 200 steps per orbit
 # of a free planet.
-description: "figures: paper times, 4000-12000 particles, r_in 2 AU (one night on 2 cores)"
+description: "figures: paper times, 5000-16000 particles, r_in 2 AU (one night on 2 cores)"
 threads: 1
 groups:
   gap:
@@ -12,13 +12,13 @@ groups:
     profile_times: [1.0, 10.0, 20.0, 50.0, 100.0]
     map_time: 10.0
     set:
-      disc: {n_particles: 12000, r_in: 2.0}
+      disc: {n_particles: 16000, r_in: 2.0}
       sph: {n_neighbours: 60}
       output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256}
   migration_relax:
     until: 100.0
     set:
-      disc: {n_particles: 4000, r_in: 2.0}
+      disc: {n_particles: 5000, r_in: 2.0}
       sph: {n_neighbours: 60}
       output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 10.0, profile_bins: 30, map_pixels: 16}
   migration:
@@ -30,7 +30,7 @@ groups:
     until: 200.0
     profile_times: [1.0, 10.0, 50.0, 100.0, 200.0]
     set:
-      disc: {n_particles: 5000, r_in: 2.0}
+      disc: {n_particles: 6000, r_in: 2.0}
       sph: {n_neighbours: 60}
       output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 1.0, profile_bins: 35, map_pixels: 16}
   two_planets:
