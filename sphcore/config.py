@@ -27,6 +27,8 @@ DEFAULTS = {
         "r_in": (1.0, float, "inner (open) boundary and inner edge of the initial disc [AU]"),
         "r_out": (10.0, float, "outer (open) boundary and outer edge of the initial disc [AU]"),
         "mass": (0.01, float, "initial disc mass [Msun]"),
+        "boundary_in": (0.0, float, "inner open boundary [AU]; 0: r_in (the paper's choice)"),
+        "boundary_out": (0.0, float, "outer open boundary [AU]; 0: r_out (the paper's choice)"),
         "sigma_slope": (0.75, float, "p in Sigma ~ r^-p"),
         "n_particles": (300000, int, "number of SPH particles at t = 0"),
         "pressure_corrected": (False, bool, "v_phi with the pressure gradient instead of v_kep"),
@@ -231,6 +233,12 @@ def _check_physics(cfg):
             raise ConfigError(f"disc.r_in: must be < disc.r_out, got r_in={d['r_in']} >= r_out={d['r_out']}")
         if d["n_particles"] < MIN_PARTICLES:
             raise ConfigError(f"disc.n_particles: must be >= {MIN_PARTICLES}, got {d['n_particles']}")
+        for field in ("disc.boundary_in", "disc.boundary_out"):
+            _positive(cfg, field, allow_zero=True)
+        if d["boundary_in"] and d["boundary_in"] > d["r_in"]:
+            raise ConfigError(f"disc.boundary_in: must be <= disc.r_in, got {d['boundary_in']} > {d['r_in']}")
+        if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
+            raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")
         r_in, r_out = d["r_in"], d["r_out"]
     else:
         rg = cfg["ring"]

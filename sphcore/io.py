@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2   # 2: prescribed fixed orbits and SPH profiles stored
 PREFIX = "restart_"
 
 

@@ -83,7 +83,8 @@ class Simulation:
         self.star_free = any(p["orbit"] == "free" for p in self.planets)
         self.feels_gas = np.array([self.star_free] + [p["orbit"] == "free" for p in self.planets])
         if c["setup"] == "disc":
-            self.r_in, self.r_out = c["disc"]["r_in"], c["disc"]["r_out"]
+            d = c["disc"]
+            self.r_in, self.r_out = d["boundary_in"] or d["r_in"], d["boundary_out"] or d["r_out"]
         else:
             r0 = c["ring"]["r0"]
             self.r_in, self.r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
