@@ -28,11 +28,47 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D
-from .neighbours import LEAF, _leaf_candidates, build_tree
+from .neighbours import _leaf_candidates
 
+LEAF = 16                               # particles per leaf (the SIMD inner loop length)
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
-TINY = 1e-300                           # r floor: grad W ~ dW/dr (r_i - r_j)/r is 0 at r = 0
+TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
+
+
+@njit(cache=True)
+def build_tree(x, y, h):
+    """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over the sorted particles,
+    leaves of LEAF particles (as `neighbours.build_tree`); returns (box, n_leaf_pow2)."""
+    n = x.size
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    p2 = 1
+    while p2 < n_leaf:
+        p2 *= 2
+    box = np.empty((2 * p2, 5))
+    for k in range(2 * p2):
+        box[k, 0] = np.inf
+        box[k, 1] = -np.inf
+        box[k, 2] = np.inf
+        box[k, 3] = -np.inf
+        box[k, 4] = -1.0
+    for leaf in range(n_leaf):
+        k = p2 + leaf
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            box[k, 0] = min(box[k, 0], x[i])
+            box[k, 1] = max(box[k, 1], x[i])
+            box[k, 2] = min(box[k, 2], y[i])
+            box[k, 3] = max(box[k, 3], y[i])
+            box[k, 4] = max(box[k, 4], h[i])
+    for k in range(p2 - 1, 0, -1):
+        a = 2 * k
+        b = 2 * k + 1
+        box[k, 0] = min(box[a, 0], box[b, 0])
+        box[k, 1] = max(box[a, 1], box[b, 1])
+        box[k, 2] = min(box[a, 2], box[b, 2])
+        box[k, 3] = max(box[a, 3], box[b, 3])
+        box[k, 4] = max(box[a, 4], box[b, 4])
+    return box, p2
 
 
 @njit(parallel=True, cache=True)
@@ -55,7 +91,7 @@ def leaf_candidates(x, y, h):
         buf = np.empty(p2, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
             c = _leaf_candidates(leaf, box, p2, buf)
-            cleaf[cstart[leaf]:cstart[leaf] + c] = buf[:c]
+            cleaf[cstart[leaf]:cstart[leaf] + c] = np.sort(buf[:c])   # ascending: runs in memory
     return cstart, cleaf, box, p2
 
 
@@ -81,11 +117,23 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
             yi = y[i]
             hi = h[i]
             s = 0.0
-            for c in range(cstart[leaf], cstart[leaf + 1]):
-                other = cleaf[c]
-                if not _near(xi, yi, hi, box, p2 + other):
-                    continue
-                for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
+            run0 = 0
+            run1 = 0
+            c_end = cstart[leaf + 1]
+            for c in range(cstart[leaf], c_end + 1):
+                other = 0
+                if c < c_end:
+                    other = cleaf[c]
+                    if not _near(xi, yi, hi, box, p2 + other):
+                        continue
+                    if other * LEAF == run1 and run1 > run0:
+                        run1 = min(n, run1 + LEAF)
+                        continue
+                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
+                nj = max(run1 - j0, 0)
+                for jj in range(nj):
+                    j = j0 + jj
                     dx = xi - x[j]
                     dy = yi - y[j]
                     r = math.sqrt(dx * dx + dy * dy)
@@ -94,6 +142,8 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
                     a = max(2.0 - q, 0.0)
                     b = max(1.0 - q, 0.0)
                     s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+                run0 = other * LEAF
+                run1 = min(n, run0 + LEAF) if c < c_end else run0
             sigma[i] = SIGMA_2D * s
     return sigma
 
@@ -129,21 +179,37 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
             cx = 0.0
             cy = 0.0
             cnt = 0
-            for c in range(cstart[leaf], cstart[leaf + 1]):
-                other = cleaf[c]
-                if not _near(xi, yi, hi, box, p2 + other):
-                    continue
-                for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
+            run0 = 0
+            run1 = 0
+            c_end = cstart[leaf + 1]
+            for c in range(cstart[leaf], c_end + 1):
+                other = 0
+                if c < c_end:
+                    other = cleaf[c]
+                    if not _near(xi, yi, hi, box, p2 + other):
+                        continue
+                    if other * LEAF == run1 and run1 > run0:
+                        run1 = min(n, run1 + LEAF)
+                        continue
+                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
+                nj = max(run1 - j0, 0)
+                for jj in range(nj):
+                    j = j0 + jj
                     dx = xi - x[j]
                     dy = yi - y[j]
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    inv = 2.0 / sh
+                    # one division gives 1/h_ij, 1/r and 1/(S_i + S_j)
+                    rr = max(r, TINY * sh)
+                    ss = si + sigma[j]
+                    d = 1.0 / (sh * rr * ss)
+                    inv = 2.0 * rr * ss * d
                     q = r * inv
                     a = max(2.0 - q, 0.0)
                     b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d)
                     gwx = fac * dx
                     gwy = fac * dy
                     dvx = vx[j] - vxi
@@ -158,9 +224,11 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
                         gyx += vj * dvy * gwx
                         gyy += vj * dvy * gwy
                     if want_xsph:
-                        wx = 2.0 * mj / (si + sigma[j]) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        wx = 2.0 * mj * (sh * rr * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
                         cx += wx * dvx
                         cy += wx * dvy
+                run0 = other * LEAF
+                run1 = min(n, run0 + LEAF) if c < c_end else run0
             dsigma[i] = drate
             div[i] = -drate / si
             n_nb[i] = cnt - 1
@@ -213,14 +281,24 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
             axi = 0.0
             ayi = 0.0
             vmax = 0.0
-            for c in range(cstart[leaf], cstart[leaf + 1]):
-                other = cleaf[c]
-                if not _near(xi, yi, hi, box, p2 + other):
-                    continue
-                j0 = other * LEAF
-                j1 = min(n, (other + 1) * LEAF)
+            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
+            run0 = 0
+            run1 = 0
+            c_end = cstart[leaf + 1]
+            for c in range(cstart[leaf], c_end + 1):
+                other = 0
+                if c < c_end:
+                    other = cleaf[c]
+                    if not _near(xi, yi, hi, box, p2 + other):
+                        continue
+                    if other * LEAF == run1 and run1 > run0:
+                        run1 = min(n, run1 + LEAF)
+                        continue
+                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
+                nj = max(run1 - j0, 0)
                 if want_mg:
-                    for j in range(j0, j1):
+                    for jj in range(nj):
+                        j = j0 + jj
                         dx = xi - x[j]
                         dy = yi - y[j]
                         r2 = dx * dx + dy * dy
@@ -230,7 +308,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         q = r * inv
                         a = max(2.0 - q, 0.0)
                         b = max(1.0 - q, 0.0)
-                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
                         vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
                         hij = 0.5 * sh
                         mu = hij * vdotr / (r2 + 0.01 * hij * hij)
@@ -242,17 +320,20 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         g = m[j] * pi_ij * fac
                         axi -= g * dx
                         ayi -= g * dy
-                for j in range(j0, j1):
+                for jj in range(nj):
+                    j = j0 + jj
                     dx = xi - x[j]
                     dy = yi - y[j]
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    inv = 2.0 / sh
+                    rr = max(r, TINY * sh)
+                    d = 1.0 / (sh * rr)             # one division: 1/h_ij and 1/r
+                    inv = 2.0 * rr * d
                     q = r * inv
                     a = max(2.0 - q, 0.0)
                     b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY)
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d)
                     gwx = fac * dx
                     gwy = fac * dy
                     mj = m[j]
@@ -273,6 +354,8 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         tyy = ti2 + t2[j]
                         axi += cc * (txx * gwx + txy * gwy)
                         ayi += cc * (txy * gwx + tyy * gwy)
+                run0 = other * LEAF
+                run1 = min(n, run0 + LEAF) if c < c_end else run0
             ax[i] = axi
             ay[i] = ayi
             vsig[i] = vmax
