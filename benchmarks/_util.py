@@ -1,0 +1,91 @@
+"""Shared helpers of the benchmark scripts: workers in subprocesses with a fixed thread count,
+timing (wall and CPU), CSV output.
+
+Every configuration runs in its own process with NUMBA_NUM_THREADS set before numba is
+imported, so the thread count is exact. Variants that are compared run in the same process,
+back to back, so their ratio is meaningful even on a loaded machine; the load average is
+recorded with every row (numba parallel regions slow down badly when the machine is
+oversubscribed, see docs/PERFORMANCE.md).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "results" / "benchmarks"
+PY = sys.executable
+
+
+def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None = None, timeout=None) -> dict:
+    """Run `script --worker args` with `threads` numba threads; returns its JSON result."""
+    env = dict(os.environ)
+    env["NUMBA_NUM_THREADS"] = str(threads)
+    env["NUMBA_CACHE_DIR"] = cache_dir or str(ROOT / ".numba_cache")
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    cmd = [PY, str(ROOT / "benchmarks" / script), "--worker", *args]
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    if res.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{res.stderr[-3000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def emit(result: dict):
+    """Worker side: print the result as the last line of stdout."""
+    print(json.dumps(result), flush=True)
+
+
+def load_average() -> float:
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
+
+
+class Timer:
+    """Accumulates wall and process-CPU seconds per label (CPU time of all threads)."""
+
+    def __init__(self):
+        self.wall = {}
+        self.cpu = {}
+
+    def time(self, label, fn, *args, **kw):
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = fn(*args, **kw)
+        self.wall[label] = self.wall.get(label, 0.0) + time.perf_counter() - w0
+        self.cpu[label] = self.cpu.get(label, 0.0) + time.process_time() - c0
+        return out
+
+
+def write_csv(name: str, rows: list[dict]):
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / name
+    keys = []
+    for r in rows:
+        for k in r:
+            if k not in keys:
+                keys.append(k)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    print(f"wrote {path.relative_to(ROOT)}")
+    return path
+
+
+def print_table(rows: list[dict], keys: list[str]):
+    """A Markdown table of the chosen columns (what docs/PERFORMANCE.md quotes)."""
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"
+        return str(v)
+    print("| " + " | ".join(keys) + " |")
+    print("|" + "---|" * len(keys))
+    for r in rows:
+        print("| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |")

@@ -1,0 +1,192 @@
+"""Full production step of the reference disc (params/reference.yaml) at N = 1e5.
+
+    python benchmarks/step.py [--n 100000] [--steps 6]
+
+Writes results/benchmarks/step.csv (per thread count: ms per step and per pass, wall and CPU,
+particle-steps/s; the list-based passes of the previous code on the same state in the same
+process, for the before/after ratio), memory.csv (peak RSS per particle from two sizes),
+compile.csv (time to the first step with a cold and with a warm numba cache), and step.png.
+"""
+import time as _time
+
+T_START = _time.perf_counter()   # before numba is imported: time to first step
+
+import argparse  # noqa: E402
+import resource  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _util  # noqa: E402
+
+PASSES = ("morton_order", "leaf_candidates", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force",
+          "gas_accel_from_bodies", "particle_timesteps")
+LIST_PASSES = ("neighbour_list", "density_sum", "gradient_pass", "shear_tensor", "force_pass")
+
+
+def _reference_sim(n):
+    import yaml
+    from sphcore.config import validate
+    from sphcore.simulation import Simulation
+    cfg = yaml.safe_load(open(_util.ROOT / "params" / "reference.yaml"))
+    cfg["disc"]["n_particles"] = n
+    return Simulation.from_config(validate(cfg), log=lambda m: None)
+
+
+def worker_step(n, steps):
+    import numpy as np
+    from sphcore import hydro, neighbours
+    from sphcore import simulation as S
+    sim = _reference_sim(n)
+    for _ in range(2):
+        sim.step()
+    timer = _util.Timer()
+    originals = {}
+    for name in PASSES:
+        f = getattr(S, name)
+        originals[name] = f
+        setattr(S, name, (lambda f, name: lambda *a, **k: timer.time(name, f, *a, **k))(f, name))
+    try:
+        for _ in range(steps):
+            timer.time("step", sim.step)
+    finally:
+        for name, f in originals.items():
+            setattr(S, name, f)
+    # the list-based passes (the code before the leaf passes) on the same state, same process
+    p = sim.p
+    x, y, vx, vy, m, sigma, h = (p[k] for k in ("x", "y", "vx", "vy", "m", "sigma", "h"))
+    lt = _util.Timer()
+    vis = sim.cfg["viscosity"]
+    cs = sim._cs
+    for _ in range(steps):
+        start, nbr = lt.time("neighbour_list", neighbours.neighbour_list, x, y, h)
+        s2 = lt.time("density_sum", hydro.density_sum, x, y, m, h, start, nbr)
+        g = lt.time("gradient_pass", hydro.gradient_pass, x, y, vx, vy, m, s2, h, start, nbr,
+                    sim.want_shear, sim.want_xsph)
+        tau = lt.time("shear_tensor", hydro.shear_tensor, g[3], sim.nu, s2)
+        lt.time("force_pass", hydro.force_pass, x, y, vx, vy, m, s2, h, cs * cs * s2, g[2], tau, cs, start, nbr,
+                sim.want_shear, sim.want_bulk, vis["bulk_f"], sim.want_mg, vis["mg_alpha"], vis["mg_beta"])
+    out = {"n": int(sim.p["x"].size), "mean_neighbours": float(np.mean(sim.n_nb)), "load": _util.load_average()}
+    for kind, t in (("wall", timer.wall), ("cpu", timer.cpu)):
+        for k, v in t.items():
+            out[f"{kind}_ms_{k}"] = 1e3 * v / steps
+    for kind, t in (("wall", lt.wall), ("cpu", lt.cpu)):
+        for k, v in t.items():
+            out[f"list_{kind}_ms_{k}"] = 1e3 * v / steps
+    return out
+
+
+def worker_mem(n, steps):
+    sim = _reference_sim(n)
+    for _ in range(steps):
+        sim.step()
+    return {"n": n, "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+            "state_bytes": int(sum(a.nbytes for a in sim.p.values()))}
+
+
+def worker_first(n):
+    t0 = _time.perf_counter()
+    import sphcore.simulation  # noqa: F401  (imports numba, loads or compiles nothing yet)
+    t1 = _time.perf_counter()
+    sim = _reference_sim(n)
+    t2 = _time.perf_counter()
+    sim.step()
+    t3 = _time.perf_counter()
+    return {"import_s": t1 - T_START, "setup_s": t2 - t1, "first_step_s": t3 - t2,
+            "time_to_first_step_s": t3 - T_START, "script_start_to_import_s": t0 - T_START}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--worker", action="store_true")
+    ap.add_argument("--mode", default="step")
+    ap.add_argument("--n", type=int, default=100000)
+    ap.add_argument("--steps", type=int, default=6)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeat", type=int, default=2)
+    a = ap.parse_args()
+    if a.worker:
+        fn = {"step": lambda: worker_step(a.n, a.steps), "mem": lambda: worker_mem(a.n, a.steps),
+              "first": lambda: worker_first(a.n)}[a.mode]
+        _util.emit(fn())
+        return
+
+    rows = []
+    for rep in range(a.repeat):
+        for t in a.threads:
+            r = _util.run_worker("step.py", ["--mode", "step", "--n", str(a.n), "--steps", str(a.steps)], t)
+            r.update(threads=t, repeat=rep)
+            for kind in ("wall", "cpu"):
+                step = r[f"{kind}_ms_step"]
+                hydro_new = sum(r.get(f"{kind}_ms_{k}", 0.0) for k in
+                                ("leaf_candidates", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force"))
+                hydro_old = sum(r[f"list_{kind}_ms_{k}"] for k in LIST_PASSES)
+                r[f"{kind}_ms_step_before"] = step - hydro_new + hydro_old   # same step with the list passes
+                r[f"{kind}_particle_steps_per_s"] = r["n"] / (1e-3 * step)
+                r[f"{kind}_particle_steps_per_s_before"] = r["n"] / (1e-3 * r[f"{kind}_ms_step_before"])
+                r[f"{kind}_speedup"] = r[f"{kind}_ms_step_before"] / step
+            r["cpu_particle_steps_per_s_per_core"] = r["n"] / (1e-3 * r["cpu_ms_step"] / 1.0)
+            rows.append(r)
+            print(f"threads {t}: {r['wall_ms_step']:.1f} ms/step wall ({r['wall_particle_steps_per_s']:.3g} "
+                  f"particle-steps/s), CPU {r['cpu_ms_step']:.1f} ms, before {r['wall_ms_step_before']:.1f} ms, "
+                  f"load {r['load']:.2f}", flush=True)
+    by_t = {t: [r for r in rows if r["threads"] == t] for t in a.threads}
+    if 1 in by_t and 2 in by_t:
+        best1 = min(r["wall_ms_step"] for r in by_t[1])
+        best2 = min(r["wall_ms_step"] for r in by_t[2])
+        print(f"2-thread speed-up (best of {a.repeat}): {best1 / best2:.2f}x")
+        for r in rows:
+            r["two_thread_speedup_best"] = best1 / best2
+    _util.write_csv("step.csv", rows)
+    _util.print_table(rows, ["threads", "repeat", "load", "wall_ms_step", "cpu_ms_step", "wall_ms_step_before",
+                             "wall_speedup", "wall_particle_steps_per_s", "cpu_particle_steps_per_s_per_core"])
+    _util.print_table(rows, ["threads"] + [f"wall_ms_{k}" for k in PASSES] + [f"list_wall_ms_{k}" for k in LIST_PASSES])
+
+    # memory per particle: peak RSS difference between two sizes (everything a step allocates)
+    mem = [_util.run_worker("step.py", ["--mode", "mem", "--n", str(n), "--steps", "2"], 1) for n in (a.n // 2, a.n)]
+    per = 1024 * (mem[1]["maxrss_kb"] - mem[0]["maxrss_kb"]) / (mem[1]["n"] - mem[0]["n"])
+    mrows = [dict(m, bytes_per_particle_peak_rss=per, state_bytes_per_particle=m["state_bytes"] / m["n"]) for m in mem]
+    _util.write_csv("memory.csv", mrows)
+    print(f"memory: {per:.0f} B/particle (peak RSS slope), state {mrows[1]['state_bytes_per_particle']:.0f} B/particle")
+
+    # numba compile cost: cold cache, then a second process with the cache it left
+    crow = []
+    with tempfile.TemporaryDirectory() as cache:
+        for label in ("cold", "cached", "cached"):
+            r = _util.run_worker("step.py", ["--mode", "first", "--n", "20000"], 1, cache_dir=cache)
+            r["cache"] = label
+            crow.append(r)
+            print(f"{label}: time to first step {r['time_to_first_step_s']:.2f} s "
+                  f"(import {r['import_s']:.2f}, setup {r['setup_s']:.2f}, step {r['first_step_s']:.2f})")
+    _util.write_csv("compile.csv", crow)
+    _plot(rows)
+
+
+def _plot(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig, ax = plt.subplots(figsize=(7, 4))
+    labels, before, after = [], [], []
+    for t in sorted({r["threads"] for r in rows}):
+        best = min((r for r in rows if r["threads"] == t), key=lambda r: r["wall_ms_step"])
+        labels.append(f"{t} thread{'s' if t > 1 else ''}")
+        before.append(best["wall_particle_steps_per_s_before"])
+        after.append(best["wall_particle_steps_per_s"])
+    xs = np.arange(len(labels))
+    ax.bar(xs - 0.2, before, 0.4, label="neighbour list + list passes (before)")
+    ax.bar(xs + 0.2, after, 0.4, label="leaf passes (now)")
+    ax.axhline(5e5, color="k", ls="--", lw=0.8, label="target per core")
+    ax.set_xticks(xs, labels)
+    ax.set_ylabel("particle-steps / s (wall)")
+    ax.set_title(f"reference disc, N = {rows[0]['n']}, full step")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(_util.OUT / "step.png", dpi=120)
+    print(f"wrote {(_util.OUT / 'step.png').relative_to(_util.ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
