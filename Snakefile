@@ -19,8 +19,26 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/summary.smk"
 
 
+# Kept in the snakemake process on a cluster (--executor slurm): collection, figures and the
+# summary take seconds, a batch job for each would mostly wait in the queue.
 localrules:
     all,
+    collect,
+    summary,
+    fig1,
+    fig2,
+    fig3,
+    fig4,
+    fig5,
+    fig6,
+    fig7,
+    fig8,
+    fig9,
+    figA1,
+    figA2,
+    figA3,
+    figA4,
+    figA5,
 
 
 rule all:
