@@ -238,12 +238,17 @@ class Simulation:
             bacc += body_accel_from_gas(x, y, m, b["x"], b["y"], self.feels_gas, roche, delta2)
         b["ax"], b["ay"] = bacc[:, 0], bacc[:, 1]
         self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
+        # the pass inputs, kept (no copies) so that a failure can name the term (_term_report)
+        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
         self._check_finite()
         return vx, vy, sigma
 
     def _check_finite(self):
+        """Stop on a non-finite state or derivative: the state (x, y, v, Sigma, h) is checked first,
+        so the particle named is where the bad value entered, not a neighbour it spread to; a bad
+        derivative is traced to the term that produced it (`_term_report`)."""
         p = self.p
-        for name in ("ax", "ay", "dsigma", "sigma", "h", "x", "y", "vx", "vy"):
+        for name in ("x", "y", "vx", "vy", "sigma", "h", "dsigma", "ax", "ay", "xsph_x", "xsph_y"):
             arr = p[name]
             bad = ~np.isfinite(arr)
             if bad.any():
@@ -251,7 +256,7 @@ class Simulation:
                 raise SimulationError(
                     f"non-finite {name} at step {self.step_count}, t = {self.t / self.time_unit:.6g} "
                     f"{self.cfg['output']['time_unit']}, particle id {int(p['pid'][i])} at "
-                    f"r = {math.hypot(p['x'][i], p['y'][i]):.4g} AU")
+                    f"r = {math.hypot(p['x'][i], p['y'][i]):.4g} AU" + self._describe_terms(i))
         if (p["sigma"] <= 0).any():
             i = int(np.argmin(p["sigma"]))
             raise SimulationError(f"non-positive sigma ({p['sigma'][i]:.3g}) at step {self.step_count}, particle id "
@@ -259,6 +264,84 @@ class Simulation:
         for name in ("ax", "ay", "x", "y"):
             if not np.all(np.isfinite(self.b[name])):
                 raise SimulationError(f"non-finite body {name} at step {self.step_count}")
+
+    # a step that leaves a particle with v^2 r / (G M_star) above this (relative to the star:
+    # 1 on a Kepler circle, 2 at escape speed) has blown the energy up; measured maxima in normal
+    # runs and the margin: docs/STABILITY.md
+    max_energy_ratio = 100.0
+
+    def _energy_ratio(self):
+        """(max_i v_i^2 r_i / (G M_star), i): specific kinetic energy over the local Keplerian one."""
+        p, b = self.p, self.b
+        rx, ry = p["x"] - b["x"][0], p["y"] - b["y"][0]
+        dvx, dvy = p["vx"] - b["vx"][0], p["vy"] - b["vy"][0]
+        ratio = (dvx * dvx + dvy * dvy) * np.sqrt(rx * rx + ry * ry) / b["m"][0]
+        if ratio.size == 0:
+            return 0.0, -1
+        i = int(np.argmax(ratio))   # the first NaN, if any
+        return float(ratio[i]), i
+
+    def _check_energy(self):
+        ratio, i = self._energy_ratio()
+        if not ratio <= self.max_energy_ratio:
+            p = self.p
+            what = "non-finite velocity" if not math.isfinite(ratio) else \
+                f"energy blow-up: v^2 r / (G M_star) = {ratio:.3g} > {self.max_energy_ratio:g}"
+            raise SimulationError(
+                f"{what} at step {self.step_count}, t = {self.t / self.time_unit:.6g} "
+                f"{self.cfg['output']['time_unit']}, particle id {int(p['pid'][i])} at "
+                f"r = {math.hypot(p['x'][i], p['y'][i]):.4g} AU (reduce integrator.safety)"
+                + self._describe_terms(i, blow_up=True))
+
+    def _term_report(self, i):
+        """Acceleration (ax, ay) of particle i (current order) from each term alone, at the last
+        evaluation: pressure, shear, bulk, MG and gravity each re-evaluated by itself (only on a
+        failure; costs one force pass per term). Also the gradient-pass values of i."""
+        x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph = self._terms_input
+        vis = self.cfg["viscosity"]
+        none = np.zeros_like(pressure)
+
+        def alone(pres, shear, bulk, mg):
+            ax, ay, _ = leaf_force(x, y, vx, vy, m, sigma, h, pres, div, tau, cs, *cand, shear, bulk,
+                                   vis["bulk_f"], mg, vis["mg_alpha"], vis["mg_beta"])
+            return float(ax[i]), float(ay[i])
+
+        terms = {"pressure": alone(pressure, False, False, False)}
+        if self.want_shear:
+            terms["shear"] = alone(none, True, False, False)
+        if self.want_bulk:
+            terms["bulk"] = alone(none, False, True, False)
+        if self.want_mg:
+            terms["MG"] = alone(none, False, False, True)
+        gx, gy = np.zeros(1), np.zeros(1)
+        b = self.b
+        gas_accel_from_bodies(x[i:i + 1], y[i:i + 1], b["x"], b["y"], b["m"], eps2, gx, gy)
+        terms["gravity"] = (float(gx[0]), float(gy[0]))
+        gradient = {"continuity": float(self.p["dsigma"][i]), "divergence": float(div[i])}
+        if self.want_xsph:
+            gradient["XSPH"] = float(xsph[i, 0] + xsph[i, 1])
+        return terms, gradient
+
+    def _describe_terms(self, i, blow_up=False):
+        """'; failing term: ...' (or the largest term for a blow-up) for an error message."""
+        try:
+            terms, gradient = self._term_report(i)
+        except Exception as exc:   # the diagnosis must never hide the failure itself
+            return f"; term diagnosis failed ({type(exc).__name__}: {exc})"
+        mag = {k: math.hypot(*v) for k, v in terms.items()}
+        listing = ", ".join(f"{k} |a| = {v:.3g}" for k, v in mag.items())
+        bad_grad = [k for k, v in gradient.items() if not math.isfinite(v)]
+        bad = [k for k, v in mag.items() if not math.isfinite(v)]
+        if blow_up:
+            finite = {k: v for k, v in mag.items() if math.isfinite(v)}
+            head = f"largest term: {max(finite, key=finite.get)}" if finite else "all terms non-finite"
+        elif bad_grad:
+            head = f"failing term: {', '.join(bad_grad)} (gradient pass)"
+        elif bad:
+            head = f"failing term: {', '.join(bad)}"
+        else:
+            head = "failing term: none alone (their sum or the update overflowed)"
+        return f"; {head} ({listing})"
 
     def _timestep(self):
         it = self.cfg["integrator"]
@@ -327,6 +410,7 @@ class Simulation:
         p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
+        self._check_energy()
         self.step_count += 1
         self._remove_particles()
         if p["x"].size == 0:
