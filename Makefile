@@ -26,3 +26,10 @@ lint: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .numba_cache
+
+# Benchmarks (scripts, not tests): results/benchmarks/*.csv and *.png; tables in docs/PERFORMANCE.md
+.PHONY: bench
+bench: $(STAMP)
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/step.py
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/box.py
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/run_time_vs_error.py
