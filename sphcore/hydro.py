@@ -5,6 +5,9 @@ dW/dr(r_ij, h_ij) (r_i - r_j)/r_ij. Every loop runs over particles i with `prang
 over i's neighbours only, writing nothing but row i: no races, and the result does not depend
 on the number of threads. Terms switched off are not computed (their flags are compile-time
 branches hoisted out of the pair loop by passing them as arguments).
+
+These list-based passes are the reference implementation (tests, ring torque diagnostics);
+the simulation evaluates the same sums with the faster leaf passes of `leafpass.py`.
 """
 import math
 

@@ -3,8 +3,8 @@
 Same equations as `hydro.py` (PHYSICS.md; the docstrings of `hydro.gradient_pass`,
 `hydro.force_pass` and `hydro.density_sum` state them), evaluated without a neighbour list:
 
-  - the particles are sorted along the Z curve and grouped into tree leaves of LEAF
-    consecutive particles (`neighbours.build_tree`); one tree walk per leaf gives the leaves
+  - the particles are sorted along the Hilbert curve (`neighbours.hilbert_order`) and grouped
+    into tree leaves of LEAF consecutive particles (`build_tree`); one tree walk per leaf gives the leaves
     that can hold a neighbour of any of its particles (box distance < hmax_L + hmax_K);
   - for each leaf, the candidates' fields are copied into small contiguous buffers, and every
     particle i of the leaf sums over the whole buffer with a branch-free M4 kernel,

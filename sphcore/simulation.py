@@ -31,7 +31,7 @@ from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import leaf_candidates, leaf_density, leaf_force, leaf_gradient
-from .neighbours import morton_order
+from .neighbours import hilbert_order
 from .timestep import particle_timesteps
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
@@ -186,7 +186,7 @@ class Simulation:
         return out
 
     def _reorder(self):
-        order = morton_order(self.p["x"], self.p["y"])
+        order = hilbert_order(self.p["x"], self.p["y"])
         for key in self.p:
             self.p[key] = self.p[key][order]
         return order
@@ -195,7 +195,7 @@ class Simulation:
         """All time derivatives at the current positions with velocities (vx, vy), densities sigma.
 
         Fills p[ax, ay, dsigma, xsph_x, xsph_y, h] and b[ax, ay]; reorders the particles along
-        the Z curve first (vx, vy, sigma are reordered with them and returned).
+        the Hilbert curve first (vx, vy, sigma are reordered with them and returned).
         """
         p, b = self.p, self.b
         p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma

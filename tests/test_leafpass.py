@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sphcore import hydro, leafpass
-from sphcore.neighbours import morton_order, neighbour_list
+from sphcore.neighbours import hilbert_order, morton_order, neighbour_list
 
 
 def _particles(n=3000, seed=3):
@@ -72,3 +72,16 @@ def test_leaf_passes_independent_of_thread_count():
         numba.set_num_threads(old)
     for key in one:
         assert np.array_equal(one[key], two[key]), key
+
+
+def test_hilbert_order_is_a_permutation_of_adjacent_cells():
+    from sphcore.neighbours import hilbert_keys
+    side = 64
+    gx, gy = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    x, y = gx.ravel() / (side - 1.0), gy.ravel() / (side - 1.0)
+    order = hilbert_order(x, y)
+    assert np.array_equal(np.sort(order), np.arange(x.size))
+    assert np.unique(hilbert_keys(x, y)).size == x.size
+    # consecutive particles along the curve are lattice neighbours (the Z curve jumps)
+    step = np.abs(np.diff(x[order])) + np.abs(np.diff(y[order]))
+    assert np.allclose(step, 1.0 / (side - 1.0))
