@@ -41,6 +41,6 @@ groups:
     until: 6.0e+5
     profile_times: [0.0, 3.0e+5, 6.0e+5]
     set:
-      ring: {n_particles: 5000}
+      ring: {n_particles: 10000}
       sph: {n_neighbours: 50}
-      output: {checkpoint_every: 3.0e+5, record_every: 2.0e+4, profile_every: 1.0e+5, profile_bins: 40, map_pixels: 16, progress_every: 30}
+      output: {checkpoint_every: 3.0e+5, record_every: 2.0e+4, profile_every: 1.0e+5, profile_bins: 30, map_pixels: 16, progress_every: 30}

@@ -10,7 +10,7 @@ sm = snakemake  # noqa: F821
 fig, ax = plt.subplots(figsize=(6.5, 4.5))
 for t in sm.params.times:
     i = plotlib.nearest(ds["time_profile_orbits"].values, t)
-    ax.plot(ds["r"], ds["sigma"][i], label=f"after {float(ds['time_profile_orbits'][i]):.3g} orbits")
+    ax.plot(ds["r"], plotlib.profile(ds)[i], label=f"after {float(ds['time_profile_orbits'][i]):.3g} orbits")
 ax.axvline(5.2, color="0.7", lw=0.6)
 ax.set_xlabel("Distance to central object [AU]")
 ax.set_ylabel(r"Surface density [g/cm$^2$]")

@@ -10,7 +10,7 @@ dss = plotlib.setup(sm)
 fig, ax = plt.subplots(figsize=(6.5, 4.5))
 for ds, f in zip(dss, sm.params.nu_factors):
     i = plotlib.nearest(ds["time_profile_orbits"].values, sm.params.time)
-    ax.plot(ds["r"], ds["sigma"][i], label=rf"$\nu$ = {f} $\nu_0$")
+    ax.plot(ds["r"], plotlib.profile(ds)[i], label=rf"$\nu$ = {f} $\nu_0$")
 ax.set_title(f"after {float(dss[0]['time_profile_orbits'][i]):.3g} orbits")
 ax.set_xlabel("Distance to central object [AU]")
 ax.set_ylabel(r"Surface density [g/cm$^2$]")

@@ -25,6 +25,13 @@ def config_of(ds):
     return yaml.safe_load(ds.attrs["config"])
 
 
+def profile(ds):
+    """Azimuthal Sigma(time_profile, r) to plot: the mean particle Sigma per annulus when the run
+    recorded it (smooth even when an annulus holds only a few of the initial lattice rings),
+    else the mass-binned one."""
+    return ds["sigma_sph"] if "sigma_sph" in ds else ds["sigma"]
+
+
 def nearest(values, target):
     values = np.asarray(values)
     if values.size == 0:
@@ -133,7 +140,7 @@ def ring_figure(sm, analytic="all"):
     for k, t in enumerate(sm.params.times):
         i = nearest(ds["time_profile_s"].values, t)
         ts = float(ds["time_profile_s"][i])
-        line, = ax.plot(x, ds["sigma"][i].values / unit, styles[k % 3], lw=1.2,
+        line, = ax.plot(x, profile(ds)[i].values / unit, styles[k % 3], lw=1.2,
                         label=f"t = {ts:.2g} s")
         if analytic == "all" or k == 0:
             nu = nu_code if nu_code > 0 else nu0_code

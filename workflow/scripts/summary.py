@@ -30,7 +30,7 @@ def g(v, digits=3):
 
 def sigma_at(ds, i, r, half_width=0.25):
     sel = np.abs(ds["r"].values - r) <= half_width
-    return float(np.nanmean(ds["sigma"][i].values[sel])) if sel.any() else float("nan")
+    return float(np.nanmean(plotlib.profile(ds)[i].values[sel])) if sel.any() else float("nan")
 
 
 def value_at(ds, var, t_yr, k=None):
@@ -113,16 +113,17 @@ add("two planets: disc mass start -> end [Msun]", "0.01 -> 5.64e-3",
 
 # ------------------------------------------------------------------ viscous ring
 def nu_eff(ds):
-    """Effective kinematic viscosity (in nu0) whose analytic ring best fits the final profile."""
-    r0, tau0 = ds.attrs["ring_r0_AU"], ds.attrs["ring_tau0"]
-    x = ds["r"].values / r0
-    sig = ds["sigma"][-1].values / ds.attrs["sigma_unit_ring_g_cm2"]
-    t = units.seconds_to_code(float(ds["time_profile_s"][-1]))
-    nu0 = units.nu_cgs_to_code(P.nu0)
-    grid = np.linspace(0.0, 5.0, 501)
-    err = [np.sum((sig - an.viscous_ring_sigma(x, tau0 + float(an.ring_tau(t, f * nu0, r0)), 1.0, 1.0)) ** 2)
-           for f in grid]
-    return float(grid[int(np.argmin(err))])
+    """Effective kinematic viscosity (in nu0) from the ring's fitted spreading between the first
+    and the last profile (sphcore.ringtest.fit_tau: the tau of the closest analytic profile)."""
+    from sphcore import ringtest
+
+    cfg = {"ring": {"r0": ds.attrs["ring_r0_AU"], "mass": ds.attrs["ring_mass_Msun"],
+                    "tau0": ds.attrs["ring_tau0"]}}
+    sig = plotlib.profile(ds).values / units.SIGMA_CGS
+    r = ds["r"].values
+    taus = [ringtest.fit_tau(cfg, r, sig[i]) for i in (0, -1)]
+    dt = units.seconds_to_code(float(ds["time_profile_s"][-1]) - float(ds["time_profile_s"][0]))
+    return (taus[1] - taus[0]) / float(an.ring_tau(dt, units.nu_cgs_to_code(P.nu0), cfg["ring"]["r0"]))
 
 
 eff = {run: nu_eff(D[run]) for run in P.ring_runs}
