@@ -2,9 +2,10 @@
 
     python benchmarks/step.py [--n 100000] [--steps 6]
 
-Writes results/benchmarks/step.csv (per thread count: ms per step and per pass, wall and CPU,
-particle-steps/s; the list-based passes of the previous code on the same state in the same
-process, for the before/after ratio), memory.csv (peak RSS per particle from two sizes),
+Writes results/benchmarks/step_vs_baseline.csv (the full step of the current code and of the
+baseline revision --baseline, default 6dba2ba = neighbour list + list passes, alternated in one
+process: the before/after ratio), step.csv (per thread count: ms per step and per pass, wall
+and CPU, particle-steps/s; also the list-based passes of hydro.py on the same state), memory.csv (peak RSS per particle from two sizes),
 compile.csv (time to the first step with a cold and with a warm numba cache), and step.png.
 """
 import time as _time
@@ -25,13 +26,48 @@ PASSES = ("hilbert_order", "leaf_candidates", "leaf_density", "leaf_gradient", "
 LIST_PASSES = ("neighbour_list", "density_sum", "gradient_pass", "shear_tensor", "force_pass")
 
 
-def _reference_sim(n):
+def _reference_sim(n, package="sphcore"):
+    import importlib
+
     import yaml
-    from sphcore.config import validate
-    from sphcore.simulation import Simulation
+    config = importlib.import_module(f"{package}.config")
+    simulation = importlib.import_module(f"{package}.simulation")
     cfg = yaml.safe_load(open(_util.ROOT / "params" / "reference.yaml"))
     cfg["disc"]["n_particles"] = n
-    return Simulation.from_config(validate(cfg), log=lambda m: None)
+    return simulation.Simulation.from_config(config.validate(cfg), log=lambda m: None)
+
+
+def baseline_package(rev):
+    """The sphcore package of git revision `rev`, extracted as package `sphcore_baseline` in a
+    temporary directory (its relative imports make the rename work); returns the directory."""
+    import subprocess
+    import tarfile
+    import tempfile
+    d = Path(tempfile.mkdtemp(prefix="sphcore_baseline_"))
+    tar = d / "src.tar"
+    with open(tar, "wb") as f:
+        subprocess.run(["git", "archive", rev, "sphcore"], cwd=_util.ROOT, stdout=f, check=True)
+    with tarfile.open(tar) as t:
+        t.extractall(d)
+    (d / "sphcore").rename(d / "sphcore_baseline")
+    return d
+
+
+def worker_baseline(n, steps, path):
+    """Full step of the current code and of the baseline revision, alternated in one process."""
+    sys.path.insert(0, path)
+    new = _reference_sim(n)
+    old = _reference_sim(n, "sphcore_baseline")
+    for _ in range(2):
+        new.step()
+        old.step()
+    t = _util.Timer()
+    for _ in range(steps):
+        t.time("now", new.step)
+        t.time("baseline", old.step)
+    return {"n": n, "load": _util.load_average(),
+            **{f"{k}_ms_step_{lab}": 1e3 * v / steps for k, d in (("wall", t.wall), ("cpu", t.cpu))
+               for lab, v in d.items()}}
 
 
 def worker_step(n, steps):
@@ -105,12 +141,36 @@ def main():
     ap.add_argument("--steps", type=int, default=6)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--baseline", default="6dba2ba",
+                    help="git revision of the 'before' code (neighbour list + list passes); '' to skip")
+    ap.add_argument("--baseline-path", default="")
     a = ap.parse_args()
     if a.worker:
         fn = {"step": lambda: worker_step(a.n, a.steps), "mem": lambda: worker_mem(a.n, a.steps),
-              "first": lambda: worker_first(a.n)}[a.mode]
+              "first": lambda: worker_first(a.n),
+              "baseline": lambda: worker_baseline(a.n, a.steps, a.baseline_path)}[a.mode]
         _util.emit(fn())
         return
+
+    if a.baseline:
+        path = baseline_package(a.baseline)
+        brows = []
+        for rep in range(a.repeat):
+            for t in a.threads:
+                r = _util.run_worker("step.py", ["--mode", "baseline", "--n", str(a.n), "--steps", str(a.steps),
+                                                 "--baseline-path", str(path)], t)
+                r.update(threads=t, repeat=rep, baseline=a.baseline)
+                for k in ("wall", "cpu"):
+                    r[f"{k}_speedup"] = r[f"{k}_ms_step_baseline"] / r[f"{k}_ms_step_now"]
+                    r[f"{k}_particle_steps_per_s_now"] = a.n / (1e-3 * r[f"{k}_ms_step_now"])
+                    r[f"{k}_particle_steps_per_s_baseline"] = a.n / (1e-3 * r[f"{k}_ms_step_baseline"])
+                brows.append(r)
+                print(f"threads {t}: now {r['wall_ms_step_now']:.1f} ms, baseline {a.baseline} "
+                      f"{r['wall_ms_step_baseline']:.1f} ms (wall), speed-up {r['wall_speedup']:.2f}x wall, "
+                      f"{r['cpu_speedup']:.2f}x CPU, load {r['load']:.2f}", flush=True)
+        _util.write_csv("step_vs_baseline.csv", brows)
+        _util.print_table(brows, ["threads", "repeat", "load", "wall_ms_step_now", "wall_ms_step_baseline",
+                                  "wall_speedup", "cpu_ms_step_now", "cpu_ms_step_baseline", "cpu_speedup"])
 
     rows = []
     for rep in range(a.repeat):
