@@ -33,3 +33,8 @@ bench: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/step.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/box.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/run_time_vs_error.py
+
+# Stability stress tests (issue 5): results/stress/*.csv and summary.md; tables in docs/STABILITY.md
+.PHONY: stress
+stress: $(STAMP)
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache CORES=$(CORES) $(BIN)/python benchmarks/stress.py --jobs $(CORES)
