@@ -33,6 +33,7 @@ from .neighbours import _leaf_candidates
 LEAF = 16                               # particles per leaf (the SIMD inner loop length)
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
+SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
 
 
@@ -72,27 +73,44 @@ def build_tree(x, y, h):
 
 
 @njit(parallel=True, cache=True)
-def leaf_candidates(x, y, h):
+def leaf_candidates(x, y, h, slack=0.0):
     """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
-    tree (`neighbours.build_tree`) and the number of leaves at the bottom level p2."""
+    tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
+
+    With slack > 0 the walk uses (1 + slack) h, so the same candidates serve any h' <= (1 + slack) h
+    (`reuse_candidates`); the per-particle test in the passes uses the exact boxes, so the pairs
+    and the order of the sums are the same as with an exact walk."""
     n = x.size
     box, p2 = build_tree(x, y, h)
+    walk = box
+    if slack > 0.0:
+        walk = box.copy()
+        walk[:, 4] *= 1.0 + slack
     n_leaf = max(1, (n + LEAF - 1) // LEAF)
     n_chunk = (n_leaf + 63) // 64
     cstart = np.zeros(n_leaf + 1, dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
-            cstart[leaf + 1] = _leaf_candidates(leaf, box, p2, buf)
+            cstart[leaf + 1] = _leaf_candidates(leaf, walk, p2, buf)
     for leaf in range(n_leaf):
         cstart[leaf + 1] += cstart[leaf]
     cleaf = np.empty(cstart[n_leaf], dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
-            c = _leaf_candidates(leaf, box, p2, buf)
+            c = _leaf_candidates(leaf, walk, p2, buf)
             cleaf[cstart[leaf]:cstart[leaf] + c] = np.sort(buf[:c])   # ascending: runs in memory
     return cstart, cleaf, box, p2
+
+
+def reuse_candidates(cand, x, y, h_old, h_new, slack):
+    """Candidates for h_new from those built for h_old with `slack` (one tree walk per step with
+    summation density): valid when h_new <= (1 + slack) h_old everywhere, else a new walk."""
+    if np.all(h_new <= (1.0 + slack) * h_old):
+        box, p2 = build_tree(x, y, h_new)
+        return cand[0], cand[1], box, p2
+    return leaf_candidates(x, y, h_new)
 
 
 @njit(inline="always", cache=True)

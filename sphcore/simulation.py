@@ -30,7 +30,7 @@ import xarray as xr
 from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
-from .leafpass import leaf_candidates, leaf_density, leaf_force, leaf_gradient
+from .leafpass import SLACK, leaf_candidates, leaf_density, leaf_force, leaf_gradient, reuse_candidates
 from .neighbours import hilbert_order
 from .timestep import particle_timesteps
 
@@ -207,11 +207,15 @@ class Simulation:
         h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
         # leaf-buffered passes (leafpass.py): no neighbour list, pairs inside the support of h
         if self.summation:
-            sigma = leaf_density(x, y, m, h, *leaf_candidates(x, y, h))
+            cand = leaf_candidates(x, y, h, SLACK)
+            sigma = leaf_density(x, y, m, h, *cand)
+            h_old = h
             h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+            cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
             p["sigma"] = sigma
+        else:
+            cand = leaf_candidates(x, y, h)
         p["h"] = h
-        cand = leaf_candidates(x, y, h)
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
                                                        self.want_shear, self.want_xsph)
         rx, ry = x - b["x"][0], y - b["y"][0]

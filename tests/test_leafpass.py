@@ -85,3 +85,16 @@ def test_hilbert_order_is_a_permutation_of_adjacent_cells():
     # consecutive particles along the curve are lattice neighbours (the Z curve jumps)
     step = np.abs(np.diff(x[order])) + np.abs(np.diff(y[order]))
     assert np.allclose(step, 1.0 / (side - 1.0))
+
+
+def test_reused_candidates_give_bitwise_the_same_sums():
+    x, y, vx, vy, m, h = _particles(n=4000, seed=7)
+    h_new = h * (1 + 0.04 * np.random.default_rng(1).random(h.size))
+    exact = leafpass.leaf_candidates(x, y, h_new)
+    reused = leafpass.reuse_candidates(leafpass.leaf_candidates(x, y, h, 0.05), x, y, h, h_new, 0.05)
+    assert reused[1].size > exact[1].size       # a superset of candidate leaves ...
+    sigma = leafpass.leaf_density(x, y, m, h_new, *exact)
+    a = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *exact, True, True)
+    b = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *reused, True, True)
+    for u, v in zip(a, b):                      # ... but the same pairs in the same order
+        assert np.array_equal(u, v)
