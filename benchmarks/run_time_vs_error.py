@@ -119,6 +119,7 @@ def main():
             r = _run("ring", ["--n", str(n), "--safety", str(safety)], a.threads)
             r["threads"] = a.threads
             ring.append(r)
+            _util.write_csv("ring_error.csv", ring)      # progressively: a long series keeps what ran
             print(f"ring N {n} safety {safety}: {r['steps']} steps, {r['wall_s']:.1f} s, "
                   f"L1(6e5 s) = {r.get('l1_t600000s', float('nan')):.4f} (load {r['load']:.2f})", flush=True)
     # measured convergence order of the L1 error in the particle spacing (~ N^-1/2)
