@@ -50,8 +50,12 @@ node_state() { sinfo -h -N -n "$HOST" -o '%T' 2>/dev/null | head -n1; }
 
 pid_alive() { [ -s "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
 
+# Accounting must answer too: slurmdbd stays up when MariaDB dies, but sacct then fails with
+# "Unable to connect to database".
 if [ "${SLURM_FORCE_RESTART:-0}" != 1 ] && scontrol ping 2>/dev/null | grep -q UP \
-        && pid_alive "$RUN_DIR/slurmd.pid" && pid_alive "$RUN_DIR/slurmdbd.pid"; then
+        && pid_alive "$RUN_DIR/slurmd.pid" && pid_alive "$RUN_DIR/slurmdbd.pid" \
+        && mariadb-admin --protocol=socket ping >/dev/null 2>&1 \
+        && sacct -n -X -S now >/dev/null 2>&1; then
     st="$(node_state || true)"
     case "$st" in
         idle*|mixed*|allocated*|completing*)
@@ -95,8 +99,11 @@ if [ ! -d /var/lib/mysql/mysql ]; then
 fi
 if ! mariadb-admin --protocol=socket ping >/dev/null 2>&1; then
     touch "$LOG_DIR/mariadb.log"; chown mysql:mysql "$LOG_DIR/mariadb.log"
-    # loopback only: no TCP listener at all, slurmdbd uses the unix socket
-    nohup /usr/sbin/mariadbd --user=mysql --skip-networking \
+    # loopback only: no TCP listener at all, slurmdbd uses the unix socket.
+    # setsid: mariadbd does not daemonize itself; in the caller's session/process group it is
+    # killed (SIGKILL, no "shutdown" line in its log) when that job is cleaned up, while the
+    # self-daemonizing slurm daemons survive, and sacct then fails.
+    setsid nohup /usr/sbin/mariadbd --user=mysql --skip-networking \
         --socket=/run/mysqld/mysqld.sock --pid-file=/run/mysqld/mysqld.pid \
         --log-error="$LOG_DIR/mariadb.log" \
         --innodb-buffer-pool-size=256M --innodb-lock-wait-timeout=900 \
