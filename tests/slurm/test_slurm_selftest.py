@@ -37,7 +37,7 @@ SLEEP = 15  # seconds per part job: long enough to scancel one mid-run
 
 
 def _run(cmd, **kw):
-    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+    return subprocess.run(cmd, check=False, capture_output=True, text=True, **kw)
 
 
 def _cluster_up() -> bool:
@@ -118,7 +118,7 @@ def test_selftest_through_slurm_with_scancel_and_resume(slurm_cluster, tmp_path)
     env = _env()
 
     # --- run 1: queue all part jobs, scancel one while it runs ------------
-    log1 = open(workdir / "run1.log", "w")
+    log1 = open(workdir / "run1.log", "w")  # noqa: SIM115 (closed in the finally below)
     proc = subprocess.Popen(
         _snakemake_cmd(workdir, "--keep-going"),
         cwd=workdir, env=env, stdout=log1, stderr=subprocess.STDOUT, text=True,
