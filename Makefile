@@ -27,6 +27,15 @@ lint: $(STAMP)
 clean:
 	rm -rf $(VENV) .numba_cache
 
+# SLURM integration tests (cluster/README.md): install and start a one-node SLURM cluster on this
+# machine (needs root), add snakemake-executor-plugin-slurm to the venv, run the tests marked slurm.
+.PHONY: test-slurm
+test-slurm: $(STAMP)
+	bash cluster/install_slurm.sh
+	bash cluster/start_slurm.sh
+	$(BIN)/python -c 'import snakemake_executor_plugin_slurm' 2>/dev/null || $(BIN)/python -m pip install -e '.[slurm]'
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python -m pytest -m slurm tests/slurm -p no:cacheprovider -v -rA
+
 # Benchmarks (scripts, not tests): results/benchmarks/*.csv and *.png; tables in docs/PERFORMANCE.md
 .PHONY: bench
 bench: $(STAMP)
