@@ -25,7 +25,7 @@ import _util  # noqa: E402
 
 def lattice(n, seed=1):
     import numpy as np
-    from sphcore.neighbours import morton_order
+    from sphcore.neighbours import hilbert_order
     side = int(round(np.sqrt(n)))
     dx = 1.0 / side
     rng = np.random.default_rng(seed)
@@ -50,7 +50,7 @@ def lattice(n, seed=1):
             gys.append(Y[keep])
     src = np.concatenate(src)
     X, Y = np.concatenate(gxs), np.concatenate(gys)
-    order = morton_order(X, Y)
+    order = hilbert_order(X, Y)          # the production order (simulation._reorder)
     X, Y, src = X[order], Y[order], src[order]
     real = np.zeros(X.size, dtype=bool)
     first = np.full(x.size, -1)
