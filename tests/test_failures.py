@@ -234,3 +234,17 @@ def test_sigkill_mid_write_leaves_no_corrupt_file(tmp_path):
         resumed.step()
         assert np.all(np.isfinite(resumed.p["x"]))
     assert caught_tmp >= 1, "the writer was never killed while its temporary file existed"
+
+
+def test_no_particles_left_stops_explicitly():
+    sim = new_sim()
+    sim.r_in = 100.0                     # every particle is now inside the inner boundary
+    with pytest.raises(SimulationError, match="no particles left at step 1"):
+        sim.step()
+
+
+def test_timestep_below_floor_stops_explicitly():
+    sim = new_sim()
+    sim.cfg["integrator"]["dt_floor"] = 1.0e3
+    with pytest.raises(SimulationError, match=r"below the floor .* \(integrator.dt_floor\) at step 1"):
+        sim.step()
