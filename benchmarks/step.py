@@ -144,7 +144,11 @@ def main():
     ap.add_argument("--baseline", default="6dba2ba",
                     help="git revision of the 'before' code (neighbour list + list passes); '' to skip")
     ap.add_argument("--baseline-path", default="")
+    ap.add_argument("--plot-only", action="store_true", help="redraw step.png from the CSV")
     a = ap.parse_args()
+    if a.plot_only:
+        _plot()
+        return
     if a.worker:
         fn = {"step": lambda: worker_step(a.n, a.steps), "mem": lambda: worker_mem(a.n, a.steps),
               "first": lambda: worker_first(a.n),
@@ -223,26 +227,36 @@ def main():
     _plot(rows)
 
 
-def _plot(rows):
+def _plot(rows=None):
+    """Best-of-repeats particle-steps/s of the baseline revision and of the current code
+    (step_vs_baseline.csv, same process), wall and CPU, per thread count."""
+    import csv
+
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    fig, ax = plt.subplots(figsize=(7, 4))
-    labels, before, after = [], [], []
-    for t in sorted({r["threads"] for r in rows}):
-        best = min((r for r in rows if r["threads"] == t), key=lambda r: r["wall_ms_step"])
-        labels.append(f"{t} thread{'s' if t > 1 else ''}")
-        before.append(best["wall_particle_steps_per_s_before"])
-        after.append(best["wall_particle_steps_per_s"])
-    xs = np.arange(len(labels))
-    ax.bar(xs - 0.2, before, 0.4, label="neighbour list + list passes (before)")
-    ax.bar(xs + 0.2, after, 0.4, label="leaf passes (now)")
-    ax.axhline(5e5, color="k", ls="--", lw=0.8, label="target per core")
-    ax.set_xticks(xs, labels)
-    ax.set_ylabel("particle-steps / s (wall)")
-    ax.set_title(f"reference disc, N = {rows[0]['n']}, full step")
-    ax.legend(fontsize=8)
+    path = _util.OUT / "step_vs_baseline.csv"
+    if not path.exists():
+        return
+    b = list(csv.DictReader(open(path)))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
+    for ax, kind in zip(axes, ("wall", "cpu")):
+        labels, before, after = [], [], []
+        for t in sorted({int(r["threads"]) for r in b}):
+            sel = [r for r in b if int(r["threads"]) == t]
+            labels.append(f"{t} thread{'s' if t > 1 else ''}")
+            before.append(max(float(r[f"{kind}_particle_steps_per_s_baseline"]) for r in sel))
+            after.append(max(float(r[f"{kind}_particle_steps_per_s_now"]) for r in sel))
+        xs = np.arange(len(labels))
+        ax.bar(xs - 0.2, before, 0.4, label=f"baseline {b[0]['baseline']} (neighbour list)")
+        ax.bar(xs + 0.2, after, 0.4, label="now (leaf passes)")
+        ax.axhline(5e5, color="k", ls="--", lw=0.8, label="target per core")
+        ax.set_xticks(xs, labels)
+        ax.set_title(f"{kind} time (load {min(float(r['load']) for r in b):.1f}-{max(float(r['load']) for r in b):.1f})")
+    axes[0].set_ylabel("particle-steps / s (CPU panel: per core of CPU time)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"reference disc, N = {b[0]['n']}, full step, best of repeats")
     fig.tight_layout()
     fig.savefig(_util.OUT / "step.png", dpi=120)
     print(f"wrote {(_util.OUT / 'step.png').relative_to(_util.ROOT)}")
