@@ -28,48 +28,12 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D
-from .neighbours import _leaf_candidates
+from .neighbours import LEAF, _leaf_candidates, build_tree
 
-LEAF = 16                               # particles per leaf (the SIMD inner loop length)
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
-
-
-@njit(cache=True)
-def build_tree(x, y, h):
-    """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over the sorted particles,
-    leaves of LEAF particles (as `neighbours.build_tree`); returns (box, n_leaf_pow2)."""
-    n = x.size
-    n_leaf = max(1, (n + LEAF - 1) // LEAF)
-    p2 = 1
-    while p2 < n_leaf:
-        p2 *= 2
-    box = np.empty((2 * p2, 5))
-    for k in range(2 * p2):
-        box[k, 0] = np.inf
-        box[k, 1] = -np.inf
-        box[k, 2] = np.inf
-        box[k, 3] = -np.inf
-        box[k, 4] = -1.0
-    for leaf in range(n_leaf):
-        k = p2 + leaf
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            box[k, 0] = min(box[k, 0], x[i])
-            box[k, 1] = max(box[k, 1], x[i])
-            box[k, 2] = min(box[k, 2], y[i])
-            box[k, 3] = max(box[k, 3], y[i])
-            box[k, 4] = max(box[k, 4], h[i])
-    for k in range(p2 - 1, 0, -1):
-        a = 2 * k
-        b = 2 * k + 1
-        box[k, 0] = min(box[a, 0], box[b, 0])
-        box[k, 1] = max(box[a, 1], box[b, 1])
-        box[k, 2] = min(box[a, 2], box[b, 2])
-        box[k, 3] = max(box[a, 3], box[b, 3])
-        box[k, 4] = max(box[a, 4], box[b, 4])
-    return box, p2
 
 
 @njit(parallel=True, cache=True)

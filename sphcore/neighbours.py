@@ -16,7 +16,7 @@ particles, node k has children 2k and 2k+1, the root is node 1.
 import numpy as np
 from numba import njit, prange
 
-LEAF = 16          # particles per tree leaf
+LEAF = 16          # particles per tree leaf (also the SIMD inner loop length of leafpass.py)
 MAX_DEPTH = 64     # traversal stack size (the tree depth is log2(N / LEAF) + 1)
 CHUNK = 64         # leaves per parallel work item of the candidate search
 
