@@ -1,5 +1,5 @@
-# figures: the paper's simulated times at a resolution for one night on 2 cores (estimate from
-# the measured speed, ~2.3e5 particle-steps/s per core: ~7 h; see docs/WORKFLOW.md).
+# figures: the paper's simulated times at a resolution meant for one night on 2 cores (an
+# estimate, not yet measured end to end: 4-5 h; see docs/WORKFLOW.md).
 # Profile bins are at least the initial particle spacing (mass-binned profiles of the
 # ring lattice alias otherwise).
 # Deviations: 4000-12000 particles, 60 neighbours, inner boundary at 2 AU, 200 steps per orbit
