@@ -1,5 +1,5 @@
-# figures: the paper's simulated times at a resolution meant for one night on 2 cores (an
-# estimate, not yet measured end to end: 4-5 h; see docs/WORKFLOW.md).
+# figures: the paper's simulated times at a resolution meant for one night on 2 cores
+# (measured: 15 min, because the discs drain through the open boundaries; see docs/WORKFLOW.md).
 # Profile bins are at least the initial particle spacing (mass-binned profiles of the
 # ring lattice alias otherwise).
 # Deviations: 4000-12000 particles, 60 neighbours, inner boundary at 2 AU, 200 steps per orbit
