@@ -32,19 +32,29 @@ def _spread_bits(v):
 
 
 @njit(cache=True)
+def _quantised(x, y):
+    """Positions as 16-bit integers per axis over their common bounding square (for curve keys)."""
+    xmin, ymin = x.min(), y.min()
+    span = max(x.max() - xmin, y.max() - ymin)
+    scale = 65535.0 / span if span > 0 else 0.0
+    ix = np.empty(x.size, dtype=np.int64)
+    iy = np.empty(x.size, dtype=np.int64)
+    for i in range(x.size):
+        ix[i] = np.int64((x[i] - xmin) * scale)
+        iy[i] = np.int64((y[i] - ymin) * scale)
+    return ix, iy
+
+
+@njit(cache=True)
 def morton_keys(x, y):
     """32-bit Z-order keys of positions quantised to 16 bits per axis over their bounding box."""
     n = x.size
     keys = np.empty(n, dtype=np.int64)
     if n == 0:
         return keys
-    xmin, xmax, ymin, ymax = x.min(), x.max(), y.min(), y.max()
-    span = max(xmax - xmin, ymax - ymin)
-    scale = 65535.0 / span if span > 0 else 0.0
+    qx, qy = _quantised(x, y)
     for i in range(n):
-        ix = np.int64((x[i] - xmin) * scale)
-        iy = np.int64((y[i] - ymin) * scale)
-        keys[i] = (_spread_bits(ix) | (_spread_bits(iy) << 1))
+        keys[i] = (_spread_bits(qx[i]) | (_spread_bits(qy[i]) << 1))
     return keys
 
 
@@ -63,12 +73,10 @@ def hilbert_keys(x, y):
     keys = np.empty(n, dtype=np.int64)
     if n == 0:
         return keys
-    xmin, xmax, ymin, ymax = x.min(), x.max(), y.min(), y.max()
-    span = max(xmax - xmin, ymax - ymin)
-    scale = 65535.0 / span if span > 0 else 0.0
+    qx, qy = _quantised(x, y)
     for i in range(n):
-        ix = np.int64((x[i] - xmin) * scale)
-        iy = np.int64((y[i] - ymin) * scale)
+        ix = qx[i]
+        iy = qy[i]
         d = 0
         s = 32768
         while s > 0:
