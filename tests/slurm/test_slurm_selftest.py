@@ -17,49 +17,25 @@ workflow/profiles/slurm:
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from conftest import run as _run
 
 pytestmark = pytest.mark.slurm
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEFILE = REPO / "cluster" / "selftest" / "Snakefile"
 PROFILE = REPO / "workflow" / "profiles" / "slurm"
-START = REPO / "cluster" / "start_slurm.sh"
 
 NPARTS = 4
 SLEEP = 15  # seconds per part job: long enough to scancel one mid-run
 
 
-def _run(cmd, **kw):
-    return subprocess.run(cmd, check=False, capture_output=True, text=True, **kw)
 
-
-def _cluster_up() -> bool:
-    r = _run(["scontrol", "ping"])
-    if "UP" not in r.stdout:
-        return False
-    st = _run(["sinfo", "-h", "-o", "%T"]).stdout.split()
-    return any(s.startswith(("idle", "mixed", "allocated")) for s in st)
-
-
-@pytest.fixture(scope="module")
-def slurm_cluster():
-    if shutil.which("sbatch") is None:
-        pytest.skip("sbatch not on PATH (run cluster/install_slurm.sh)")
-    pytest.importorskip("snakemake_executor_plugin_slurm")
-    if not _cluster_up():
-        if os.geteuid() != 0:
-            pytest.skip("SLURM cluster not running and not root to start it")
-        r = _run(["bash", str(START)], timeout=120)
-        assert r.returncode == 0, f"start_slurm.sh failed:\n{r.stdout}\n{r.stderr}"
-        assert _cluster_up(), "cluster not up after start_slurm.sh"
-    return True
 
 
 def _env():

@@ -45,13 +45,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run as _run
 import xarray as xr
 import yaml
 
 pytestmark = pytest.mark.slurm
 
 REPO = Path(__file__).resolve().parents[2]
-START = REPO / "cluster" / "start_slurm.sh"
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
 CANCEL_RUN = "migration_relax"           # rule relax; migration_fixed/_growing start from it
@@ -65,33 +65,7 @@ IGNORED_ATTRS: tuple[str, ...] = ()
 TIMEOUT = 1200
 
 
-def _run(cmd, **kw):
-    return subprocess.run(cmd, check=False, capture_output=True, text=True, **kw)
 
-
-def _cluster_up() -> bool:
-    r = _run(["scontrol", "ping"])
-    if "UP" not in r.stdout:
-        return False
-    st = _run(["sinfo", "-h", "-o", "%T"]).stdout.split()
-    if not any(s.startswith(("idle", "mixed", "allocated")) for s in st):
-        return False
-    # accounting too (the checks below use sacct): slurmdbd and its MariaDB
-    return _run(["sacct", "-n", "-X", "-S", "now"]).returncode == 0
-
-
-@pytest.fixture(scope="module")
-def slurm_cluster():
-    if shutil.which("sbatch") is None:
-        pytest.skip("sbatch not on PATH (run cluster/install_slurm.sh)")
-    pytest.importorskip("snakemake_executor_plugin_slurm")
-    if not _cluster_up():
-        if os.geteuid() != 0:
-            pytest.skip("SLURM cluster not running and not root to start it")
-        r = _run(["bash", str(START)], timeout=180)
-        assert r.returncode == 0, f"start_slurm.sh failed:\n{r.stdout}\n{r.stderr}"
-        assert _cluster_up(), "cluster not up after start_slurm.sh"
-    return True
 
 
 def _env(tmp: Path):
