@@ -186,9 +186,14 @@ def test_cli_failure_exit_code_and_kept_file(tmp_path):
 
 
 WRITER = textwrap.dedent("""
-    import sys
+    import os, sys, time
     from sphcore import io
     from sphcore.simulation import Simulation
+    fsync = os.fsync
+    def slow_fsync(fd):               # widen the window in which the temporary file exists, so
+        fsync(fd)                     # the parent's poll cannot miss it on a fast disk (the kill
+        time.sleep(0.05)              # still lands at an arbitrary point of the write sequence)
+    os.fsync = slow_fsync
     folder = sys.argv[1]
     path, ds = io.newest_good_checkpoint(folder)
     sim = Simulation.from_dataset(ds, log=lambda m: None)
