@@ -189,12 +189,16 @@ WRITER = textwrap.dedent("""
     import os, sys, time
     from sphcore import io
     from sphcore.simulation import Simulation
-    fsync = os.fsync
-    def slow_fsync(fd):               # widen the window in which the temporary file exists, so
-        fsync(fd)                     # the parent's poll cannot miss it on a fast disk (the kill
-        time.sleep(0.05)              # still lands at an arbitrary point of the write sequence)
-    os.fsync = slow_fsync
-    folder = sys.argv[1]
+    folder, mode = sys.argv[1], sys.argv[2]
+    if mode == "hold":                # on the third rename, stop with the complete temporary file
+        replace, calls = os.replace, [0]      # in place and tell the parent (deterministic window)
+        def held_replace(src, dst):
+            calls[0] += 1
+            if calls[0] == 3:
+                print("HOLDING", src, flush=True)
+                time.sleep(600)
+            replace(src, dst)
+        os.replace = held_replace
     path, ds = io.newest_good_checkpoint(folder)
     sim = Simulation.from_dataset(ds, log=lambda m: None)
     while True:                       # a new restart file (next step number) again and again
@@ -203,42 +207,53 @@ WRITER = textwrap.dedent("""
 """)
 
 
+def _check_folder_after_kill(folder):
+    """Every file under a final name is complete and verifies, no temporary file counts as a
+    restart file, and the newest good one resumes."""
+    files = io.list_checkpoints(folder)
+    assert files and all(os.path.basename(f).startswith("restart_") for f in files)
+    assert not any(".tmp" in f for f in files)
+    for f in files:
+        io.read_verified(f)
+    path, ds = io.newest_good_checkpoint(folder, log=pytest.fail)
+    assert path == files[-1]
+    resumed = Simulation.from_dataset(ds, **QUIET)
+    resumed.step()
+    assert np.all(np.isfinite(resumed.p["x"]))
+
+
 def test_sigkill_mid_write_leaves_no_corrupt_file(tmp_path):
+    """SIGKILL a checkpoint writer (a) while its complete temporary file waits for the rename
+    (held there on purpose, so the case is always exercised) and (b) twice at arbitrary moments of
+    a busy write loop. The folder stays usable every time."""
     sim = Simulation.from_config(validate({**USER, "disc": {**USER["disc"], "n_particles": 3000}}), **QUIET)
     sim.write_checkpoint(str(tmp_path))
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
-    caught_tmp = 0
-    for attempt in range(3):
-        proc = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path)], cwd=ROOT, env=env)
-        # wait until it has written a few files, then kill it the moment a temporary file exists
+    folder = str(tmp_path)
+
+    held = subprocess.Popen([sys.executable, "-c", WRITER, folder, "hold"], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, text=True)
+    line = held.stdout.readline()
+    assert line.startswith("HOLDING"), line
+    held.send_signal(signal.SIGKILL)
+    held.wait(timeout=30)
+    assert held.returncode == -signal.SIGKILL
+    leftover = os.path.basename(line.split()[1])
+    assert leftover in os.listdir(tmp_path)          # the killed write left its temporary file
+    _check_folder_after_kill(folder)
+
+    for attempt in range(2):
+        proc = subprocess.Popen([sys.executable, "-c", WRITER, folder, "free"], cwd=ROOT, env=env)
+        n_start = len(io.list_checkpoints(folder))
+        seen = set(io.list_checkpoints(folder))
         deadline = time.monotonic() + 60
-        n_start = len(io.list_checkpoints(str(tmp_path)))
-        seen = set(io.list_checkpoints(str(tmp_path)))
-        killed = False
-        while time.monotonic() < deadline:
-            names = os.listdir(tmp_path)
-            seen.update(io.list_checkpoints(str(tmp_path)))
-            if len(seen) >= n_start + 2 + attempt and any(".tmp" in n for n in names):
-                proc.send_signal(signal.SIGKILL)
-                killed = True
-                break
+        while len(seen) < n_start + 2 + attempt and time.monotonic() < deadline:
+            seen.update(io.list_checkpoints(folder))
+        proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
-        assert killed and proc.returncode == -signal.SIGKILL
-        leftovers = [n for n in os.listdir(tmp_path) if ".tmp" in n]
-        caught_tmp += bool(leftovers)
-        # every file under a final name is complete and verifies
-        files = io.list_checkpoints(str(tmp_path))
-        assert files and all(os.path.basename(f).startswith("restart_") for f in files)
-        for f in files:
-            io.read_verified(f)
-        # the temporary file is not a restart file, and the newest good one resumes
-        assert not any(".tmp" in f for f in files)
-        path, ds = io.newest_good_checkpoint(str(tmp_path), log=pytest.fail)
-        assert path == files[-1]
-        resumed = Simulation.from_dataset(ds, **QUIET)
-        resumed.step()
-        assert np.all(np.isfinite(resumed.p["x"]))
-    assert caught_tmp >= 1, "the writer was never killed while its temporary file existed"
+        assert proc.returncode == -signal.SIGKILL
+        assert len(seen) >= n_start + 2 + attempt, "the writer wrote too few files in 60 s"
+        _check_folder_after_kill(folder)
 
 
 def test_no_particles_left_stops_explicitly():
