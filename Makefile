@@ -47,3 +47,4 @@ bench: $(STAMP)
 .PHONY: stress
 stress: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache CORES=$(CORES) $(BIN)/python benchmarks/stress.py --jobs $(CORES)
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/disc_noise.py --jobs $(CORES)
