@@ -33,6 +33,7 @@ from .neighbours import LEAF, _leaf_candidates, build_tree
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
+KEEP = 128                              # candidate leaves per leaf kept from the counting walk
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
 
 
@@ -53,18 +54,28 @@ def leaf_candidates(x, y, h, slack=0.0):
     n_leaf = max(1, (n + LEAF - 1) // LEAF)
     n_chunk = (n_leaf + 63) // 64
     cstart = np.zeros(n_leaf + 1, dtype=np.int64)
+    # one walk per leaf, in ascending leaf order (runs in memory, no sort); the candidates are kept
+    # from the counting walk when there are at most KEEP of them, else the leaf is walked again
+    keep = np.empty((n_leaf, KEEP), dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
-            cstart[leaf + 1] = _leaf_candidates(leaf, walk, p2, buf)
+            c = _leaf_candidates(leaf, walk, p2, buf, True)
+            cstart[leaf + 1] = c
+            if c <= KEEP:
+                keep[leaf, :c] = buf[:c]
     for leaf in range(n_leaf):
         cstart[leaf + 1] += cstart[leaf]
     cleaf = np.empty(cstart[n_leaf], dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
-            c = _leaf_candidates(leaf, walk, p2, buf)
-            cleaf[cstart[leaf]:cstart[leaf] + c] = np.sort(buf[:c])   # ascending: runs in memory
+            c = cstart[leaf + 1] - cstart[leaf]
+            if c > KEEP:
+                _leaf_candidates(leaf, walk, p2, buf, True)
+                cleaf[cstart[leaf]:cstart[leaf] + c] = buf[:c]
+            else:
+                cleaf[cstart[leaf]:cstart[leaf] + c] = keep[leaf, :c]
     return cstart, cleaf, box, p2
 
 
@@ -183,30 +194,29 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    # one division gives 1/h_ij, 1/r and 1/(S_i + S_j)
+                    # one division gives 1/h_ij, 1/r and 1/(S_i + S_j); from r^2, beside the sqrt
                     rr = max(r, TINY * sh)
+                    r2c = max(r2, (TINY * sh) * (TINY * sh))
                     ss = si + sigma[j]
-                    d = 1.0 / (sh * rr * ss)
-                    inv = 2.0 * rr * ss * d
+                    d = 1.0 / (sh * r2c * ss)
+                    inv = 2.0 * r2c * ss * d
                     q = r * inv
                     a = max(2.0 - q, 0.0)
                     b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d)
-                    gwx = fac * dx
-                    gwy = fac * dy
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
                     dvx = vx[j] - vxi
                     dvy = vy[j] - vyi
                     mj = m[j]
-                    drate -= mj * (dvx * gwx + dvy * gwy)
+                    drate -= (mj * fac) * (dvx * dx + dvy * dy)
                     cnt += 1 if r2 < sh * sh else 0
                     if want_gradient:
-                        vj = vol[j]
-                        gxx += vj * dvx * gwx
-                        gxy += vj * dvx * gwy
-                        gyx += vj * dvy * gwx
-                        gyy += vj * dvy * gwy
+                        vj = vol[j] * fac
+                        gxx += vj * dvx * dx
+                        gxy += vj * dvx * dy
+                        gyx += vj * dvy * dx
+                        gyy += vj * dvy * dy
                     if want_xsph:
-                        wx = 2.0 * mj * (sh * rr * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
                         cx += wx * dvx
                         cy += wx * dvy
                 run0 = other * LEAF
@@ -237,6 +247,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
     vsig = np.zeros(n)
     ps2 = pressure / (sigma * sigma)
     inv_s = 1.0 / sigma
+    bulk16 = -bulk_f / 16.0
     if want_shear:
         t0 = np.ascontiguousarray(tau[:, 0])
         t1 = np.ascontiguousarray(tau[:, 1])
@@ -310,32 +321,33 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                     r = math.sqrt(r2)
                     sh = hi + h[j]
                     rr = max(r, TINY * sh)
-                    d = 1.0 / (sh * rr)             # one division: 1/h_ij and 1/r
-                    inv = 2.0 * rr * d
+                    r2c = max(r2, (TINY * sh) * (TINY * sh))
+                    d = 1.0 / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
+                    inv = 2.0 * r2c * d
                     q = r * inv
                     a = max(2.0 - q, 0.0)
                     b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d)
-                    gwx = fac * dx
-                    gwy = fac * dy
-                    mj = m[j]
+                    # m_j (1/r) dW/dr: grad_i W_ij = (x_i - x_j) (1/r) dW/dr
+                    g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
                     coef = -(pi_s2 + ps2[j])
                     if want_bulk:
+                        # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
+                        # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
                         vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                        div_ij = 0.5 * (divi + div[j])
-                        hij = 0.5 * sh
-                        zeta = bulk_f * hij * hij * 0.5 * (si + sigma[j]) * (-div_ij)
-                        dc = zeta * (divi + div[j]) * inv_si * inv_s[j]
-                        coef += dc if (vdotr < 0.0) & (div_ij < 0.0) else 0.0
-                    axi += mj * coef * gwx
-                    ayi += mj * coef * gwy
+                        sdiv = divi + div[j]
+                        dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
+                        coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
+                    ex = coef * dx
+                    ey = coef * dy
                     if want_shear:
-                        cc = mj * inv_si * inv_s[j]
+                        cc = inv_si * inv_s[j]
                         txx = ti0 + t0[j]
                         txy = ti1 + t1[j]
                         tyy = ti2 + t2[j]
-                        axi += cc * (txx * gwx + txy * gwy)
-                        ayi += cc * (txy * gwx + tyy * gwy)
+                        ex += cc * (txx * dx + txy * dy)
+                        ey += cc * (txy * dx + tyy * dy)
+                    axi += g * ex
+                    ayi += g * ey
                 run0 = other * LEAF
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
             ax[i] = axi

@@ -136,10 +136,11 @@ def build_tree(x, y, h):
 
 
 @njit(cache=True)
-def _leaf_candidates(leaf, box, p2, out):
+def _leaf_candidates(leaf, box, p2, out, ascending=False):
     """Leaves that may hold a neighbour of some particle of `leaf`; returns their count.
 
-    A leaf L can interact with leaf K when the boxes lie closer than hmax_L + hmax_K."""
+    A leaf L can interact with leaf K when the boxes lie closer than hmax_L + hmax_K.
+    With `ascending` the left child is visited first, so the leaves come out in ascending order."""
     k_leaf = p2 + leaf
     reach_l = box[k_leaf, 4]
     stack = np.empty(MAX_DEPTH, dtype=np.int64)
@@ -160,8 +161,8 @@ def _leaf_candidates(leaf, box, p2, out):
             out[count] = k - p2
             count += 1
         else:
-            stack[top] = 2 * k
-            stack[top + 1] = 2 * k + 1
+            stack[top] = 2 * k + 1 if ascending else 2 * k
+            stack[top + 1] = 2 * k if ascending else 2 * k + 1
             top += 2
     return count
 
