@@ -75,6 +75,8 @@ DEFAULTS = {
         "safety": (1.0, float, "safety factor multiplying all three limits"),
         "body_steps_per_orbit": (500, int, "minimum steps per orbit of the innermost free body"),
         "dt_floor": (1.0e-9, float, "a timestep below this [yr] stops the run"),
+        "individual": (False, bool, "individual power-of-two timesteps (README); false: one global step"),
+        "max_levels": (8, int, "individual steps: rungs below the longest step at a synchronisation point"),
     },
     "output": {
         "time_unit": (("orbits", "yr", "s"), str, "unit of every time below and of --until"),
@@ -207,6 +209,8 @@ def _check_physics(cfg):
         raise ConfigError(f"sph.n_neighbours: must be >= 8, got {cfg['sph']['n_neighbours']}")
     if cfg["integrator"]["body_steps_per_orbit"] < 10:
         raise ConfigError("integrator.body_steps_per_orbit: must be >= 10")
+    if not 0 <= cfg["integrator"]["max_levels"] <= 30:
+        raise ConfigError(f"integrator.max_levels: must be in [0, 30], got {cfg['integrator']['max_levels']}")
     for field in ("output.profile_bins", "output.map_pixels"):
         sec, key = field.split(".")
         if cfg[sec][key] < 2:

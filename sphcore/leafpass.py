@@ -87,7 +87,7 @@ def _near(xi, yi, reach, box, k):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
+def leaf_density(x, y, m, h, cstart, cleaf, box, p2, active=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate)."""
     n = x.size
@@ -95,6 +95,8 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
     sigma = np.empty(n)
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                continue   # individual timesteps: row not evaluated (left unwritten)
             xi = x[i]
             yi = y[i]
             hi = h[i]
@@ -131,7 +133,7 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradient, want_xsph):
+def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradient, want_xsph, active=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     The quantities of `hydro.gradient_pass` (without its density sum): dsigma, div,
@@ -147,6 +149,8 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
     vol = m / sigma
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                continue   # individual timesteps: row not evaluated (left unwritten)
             xi = x[i]
             yi = y[i]
             vxi = vx[i]
@@ -227,7 +231,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, box, p2,
-               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta):
+               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta, active=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`."""
     n = x.size
@@ -247,6 +251,8 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
         t2 = np.zeros(n)
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                continue   # individual timesteps: row not evaluated (left unwritten)
             xi = x[i]
             yi = y[i]
             vxi = vx[i]

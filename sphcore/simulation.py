@@ -31,8 +31,9 @@ from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import SLACK, leaf_candidates, leaf_density, leaf_force, leaf_gradient, reuse_candidates
-from .neighbours import hilbert_order
-from .timestep import particle_timesteps
+from .neighbours import LEAF, hilbert_order
+from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
+                       particle_timesteps, rungs_for)
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
 
@@ -53,6 +54,11 @@ class Simulation:
         self.t_offset = 0.0
         self.step_count = 0
         self.dt_next = 0.0
+        self.updates = 0          # particle updates (force evaluations + closing kicks) so far
+        self.individual = cfg["integrator"]["individual"]
+        self.body_rung = 0        # individual steps: rung of the free bodies in the current cycle
+        self.woken = 0            # individual steps: particles woken by a faster neighbour so far
+        self.evaluations = 0      # force evaluations (global: one per step; individual: one per substep)
         self.lost_inner = 0.0
         self.lost_outer = 0.0
         self.next_pid = 0
@@ -145,6 +151,8 @@ class Simulation:
         sim.mass_initial = float(np.sum(sim.p["m"]))
         sim._evaluate(sim.p["vx"], sim.p["vy"], sim.p["sigma"])
         sim.dt_next = sim._timestep()
+        if sim.individual:
+            sim._assign_rungs()
         return sim
 
     def _fixed_orbits_from_bodies(self):
@@ -386,7 +394,12 @@ class Simulation:
         return sigma * np.exp(dt * dsigma / sigma)
 
     def step(self):
-        """Advance one global timestep (module docstring), then accrete and apply the boundaries."""
+        """Advance one global timestep (module docstring), then accrete and apply the boundaries.
+
+        With integrator.individual: one cycle of individual timesteps instead (`_step_block`),
+        from one full synchronisation point to the next."""
+        if self.individual:
+            return self._step_block()
         dt = self.dt_next
         p, b = self.p, self.b
         half = 0.5 * dt
@@ -408,6 +421,8 @@ class Simulation:
         sig_pred = self._advance_sigma(sig_half, p["dsigma"], half)
         # the evaluation reorders p (including vx_half, ... stored in p) and the predictions
         self._evaluate(vx_pred, vy_pred, sig_pred)
+        self.updates += self.p["x"].size
+        self.evaluations += 1
         p = self.p
         p["vx"] = p["vx"] + half * p["ax"]
         p["vy"] = p["vy"] + half * p["ay"]
@@ -421,9 +436,276 @@ class Simulation:
             raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
         self.dt_next = self._timestep()
 
-    def _remove_particles(self):
-        """Accretion inside accretion_radius * r_Roche, and the open inner and outer boundaries."""
+    # ------------------------------------------------------------------ individual timesteps
+    def _dt_limits(self):
+        """safety * (per-particle limit) from the last evaluation, and safety * the free bodies' limit."""
+        it = self.cfg["integrator"]
+        p = self.p
+        dt = it["safety"] * particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
+                                               it["courant"], it["force"], it["viscous"], self.nu)
+        dt_body = np.inf
+        for k in range(1, 1 + self.n_planets):
+            if not self.feels_gas[k]:
+                continue   # a fixed orbit is exact at any step
+            sep = math.hypot(self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0])
+            period = 2 * math.pi * math.sqrt(sep ** 3 / (self.b["m"][0] + self.b["m"][k]))
+            dt_body = min(dt_body, it["safety"] * period / it["body_steps_per_orbit"])
+        return dt, dt_body
+
+    def _check_dt_floor(self, dt):
+        floor = units.years_to_code(self.cfg["integrator"]["dt_floor"])
+        if not dt >= floor:
+            raise SimulationError(f"timestep {dt:.3g} below the floor {floor:.3g} (integrator.dt_floor) at "
+                                  f"step {self.step_count}, t = {self.t / self.time_unit:.6g}")
+
+    def _assign_rungs(self):
+        """At a full synchronisation point (after an evaluation of all particles): the cycle
+        length dt_next = dt_max (`timestep.choose_dt_max`), every particle's rung k (step
+        dt_max / 2^k <= its limit), raised to within WAKE_LEVELS of the fastest rung among its
+        candidate neighbours, and the free bodies' rung."""
+        p = self.p
+        dt, dt_body = self._dt_limits()
+        allv = np.append(dt, dt_body) if np.isfinite(dt_body) else dt
+        self._check_dt_floor(float(allv.min()))
+        dt_max = choose_dt_max(allv, self.cfg["integrator"]["max_levels"])
+        rung = rungs_for(dt, dt_max)
+        cstart, cleaf = self._terms_input[11][:2]
+        p["rung"] = np.maximum(rung, neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS))
+        self.body_rung = int(rungs_for(np.array([dt_body]), dt_max)[0]) if np.isfinite(dt_body) else 0
+        self.dt_next = dt_max
+
+    def _step_block(self):
+        """One cycle of hierarchical (power-of-two) individual timesteps, t -> t + dt_max.
+
+        Each particle i makes KDK leapfrog steps of dt_max / 2^k_i (its rung). Times inside the
+        cycle are integer ticks (2^TICK_BITS per cycle). At each substep (the next end of a
+        particle step, or of a free body's step) all particles drift with their half-kicked
+        velocity (+ XSPH) and the bodies make one KDK step; the particles whose step ends then
+        ("active") get new forces and their closing half kick. Velocities and Sigma (continuity)
+        of the others are predicted to the current time from their last derivatives, and their
+        Sigma / divergence / stress / pressure are recomputed where an active particle needs
+        them (`_evaluate_block`). An active particle then takes its new rung: the one of its
+        timestep limit, at least the fastest rung among its candidate neighbours - WAKE_LEVELS,
+        and no slower than the current tick allows (a step starts at a multiple of its length);
+        then its opening half kick. An inactive particle whose neighbour floor is now faster
+        than its rung is woken (Saitoh & Makino 2009): its step is cut at the next tick of the
+        floor rung, and its half kick is corrected to the shortened step. Accretion and the
+        open boundaries are applied at every substep. At the end of the cycle all particles
+        are synchronised (all active in the last substep: v, Sigma, a as in global stepping),
+        and the rungs of the next cycle are assigned.
+        """
         p, b = self.p, self.b
+        full_ticks = 1 << TICK_BITS
+        dt_max = self.dt_next
+        tick = math.ldexp(dt_max, -TICK_BITS)
+        t_start = self.t
+        length = np.left_shift(np.int64(1), TICK_BITS - p["rung"])
+        p["t0"] = np.zeros(p["x"].size, dtype=np.int64)
+        p["t1"] = length
+        half = 0.5 * tick * length
+        p["vx"] = p["vx"] + half * p["ax"]
+        p["vy"] = p["vy"] + half * p["ay"]
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
+        free = self.feels_gas
+        body_len = 1 << (TICK_BITS - self.body_rung)
+        tnow = 0
+        while True:
+            p = self.p
+            t_next = int(p["t1"].min())
+            if free.any():
+                t_next = min(t_next, (tnow // body_len + 1) * body_len)
+            dt_sub = (t_next - tnow) * tick
+            bh = 0.5 * dt_sub
+            p["x"] = p["x"] + dt_sub * (p["vx"] + p["xsph_x"])
+            p["y"] = p["y"] + dt_sub * (p["vy"] + p["xsph_y"])
+            b["vx"][free] += bh * b["ax"][free]
+            b["vy"][free] += bh * b["ay"][free]
+            b["x"][free] += dt_sub * b["vx"][free]
+            b["y"][free] += dt_sub * b["vy"][free]
+            tnow = t_next
+            self.t = t_start + dt_max if tnow == full_ticks else t_start + tnow * tick
+            self._move_fixed_bodies()
+            # velocities and Sigma at the current time: offset from the middle of each step
+            tau = (tnow - 0.5 * (p["t0"] + p["t1"])) * tick
+            vx_pred = p["vx"] + tau * p["ax"]
+            vy_pred = p["vy"] + tau * p["ay"]
+            sig_pred = self._advance_sigma(p["sigma"], p["dsigma"], tau)
+            active = p["t1"] == tnow
+            vx_pred, vy_pred, active = self._evaluate_block(vx_pred, vy_pred, sig_pred, active)
+            p = self.p
+            n_active = int(np.count_nonzero(active))
+            self.updates += n_active
+            self.evaluations += 1
+            half = np.where(active, 0.5 * tick * (p["t1"] - p["t0"]), 0.0)
+            p["vx"] = p["vx"] + half * p["ax"]
+            p["vy"] = p["vy"] + half * p["ay"]
+            if not self.summation:
+                p["sigma"] = np.where(active, self._advance_sigma(p["sigma"], p["dsigma"], half), p["sigma"])
+            b["vx"][free] += bh * b["ax"][free]
+            b["vy"][free] += bh * b["ay"][free]
+            if tnow == full_ticks:
+                break
+            if n_active:
+                self._new_rungs(tnow, active)
+            vel = (np.where(active, p["vx"], vx_pred), np.where(active, p["vy"], vy_pred))
+            self._remove_particles(vel)
+            if self.p["x"].size == 0:
+                raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
+        p = self.p
+        del p["t0"], p["t1"]
+        self._check_energy()
+        self.step_count += 1
+        self._remove_particles()
+        if p["x"].size == 0:
+            raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
+        self._assign_rungs()
+
+    def _new_rungs(self, tnow, active):
+        """Rungs, step ends and opening half kicks of the particles active at tick tnow, then the
+        wake-up of inactive particles whose neighbours became too fast (`_step_block`)."""
+        p = self.p
+        tick = math.ldexp(self.dt_next, -TICK_BITS)
+        dt, _ = self._dt_limits()
+        dt_act = dt[active]
+        self._check_dt_floor(float(dt_act.min()))
+        rung = p["rung"].copy()
+        k_sync = TICK_BITS - ((tnow & -tnow).bit_length() - 1)   # slowest rung with a step starting now
+        rung[active] = np.maximum(rungs_for(dt_act, self.dt_next), k_sync)
+        cstart, cleaf = self._terms_input[11][:2]
+        floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS)
+        rung[active] = np.maximum(rung[active], np.minimum(floor[active], TICK_BITS))
+        length = np.left_shift(np.int64(1), TICK_BITS - rung)
+        p["t0"] = np.where(active, tnow, p["t0"])
+        p["t1"] = np.where(active, tnow + length, p["t1"])
+        half = np.where(active, 0.5 * tick * length, 0.0)
+        p["vx"] = p["vx"] + half * p["ax"]
+        p["vy"] = p["vy"] + half * p["ay"]
+        if not self.summation:
+            p["sigma"] = np.where(active, self._advance_sigma(p["sigma"], p["dsigma"], half), p["sigma"])
+        # wake-up: the active particles' new rungs raise the floor of their inactive neighbours
+        floor = np.minimum(neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS), TICK_BITS)
+        wake = ~active & (floor > rung)
+        if wake.any():
+            flen = np.left_shift(np.int64(1), TICK_BITS - floor)
+            t1_new = (tnow // flen + 1) * flen
+            wake &= t1_new < p["t1"]
+            t1_new = t1_new[wake]
+            # the step becomes [t0, t1_new]: the half kick and the drift since t0 are those of
+            # the shorter step (an exact leapfrog step: angular momentum in a central field is kept)
+            cut = 0.5 * tick * (p["t1"][wake] - t1_new)      # the part of the half kick not earned
+            since = tick * (tnow - p["t0"][wake])
+            p["vx"][wake] -= cut * p["ax"][wake]
+            p["vy"][wake] -= cut * p["ay"][wake]
+            p["x"][wake] -= since * cut * p["ax"][wake]
+            p["y"][wake] -= since * cut * p["ay"][wake]
+            if not self.summation:
+                p["sigma"][wake] = self._advance_sigma(p["sigma"][wake], p["dsigma"][wake], -cut)
+            p["t1"][wake] = t1_new
+            rung[wake] = floor[wake]
+            self.woken += int(np.count_nonzero(wake))
+        p["rung"] = rung
+
+    def _evaluate_block(self, vx, vy, sigma, active):
+        """`_evaluate` for individual steps: forces on the `active` particles only.
+
+        Sigma (summation), h, the continuity rate, divergence, velocity gradient and pressure are
+        recomputed for the particles that an active particle needs (`timestep.needed_rows`);
+        the others keep Sigma and h of their last evaluation. p[ax, ay, dsigma, xsph_*] change
+        for the active rows only. The particles are reordered along the Hilbert curve only when
+        all are active (a synchronisation point), so the order is fixed inside a cycle.
+        Returns (vx, vy, active) in the current order.
+        """
+        p, b = self.p, self.b
+        if not active.any():   # a substep of the free bodies only: their accelerations
+            self._body_accel(p["x"], p["y"], p["m"], self.roche_radii())
+            return vx, vy, active
+        full = bool(active.all())
+        if full:
+            p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
+            self._reorder()
+            vx, vy, sigma = p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
+        act8 = active.view(np.uint8)
+        x, y, m = p["x"], p["y"], p["m"]
+        nnb = self.cfg["sph"]["n_neighbours"]
+        h_max = self.cfg["sph"]["h_max"]
+        h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+        if self.summation:
+            cand = leaf_candidates(x, y, h, SLACK)
+            # Sigma of the neighbours of active particles, with a margin for the growth of h
+            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0 + SLACK)
+            sig_new = leaf_density(x, y, m, h, *cand, need)
+            sigma = sig_new if full else np.where(need.view(np.bool_), sig_new, sigma)
+            h_old = h
+            h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+            cand_walk = cand[0]
+            cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
+            if not full and cand[0] is not cand_walk:   # h grew by more than SLACK: new walk
+                need = needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
+            p["sigma"] = sigma
+        else:
+            cand = leaf_candidates(x, y, h)
+            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
+        p["h"] = h
+        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
+                                                       self.want_shear, self.want_xsph, need)
+        if not full:   # rows outside the support still enter the branch-free force sums (times 0)
+            div = np.where(need.view(np.bool_), div, 0.0)
+        rx, ry = x - b["x"][0], y - b["y"][0]
+        r_star = np.sqrt(rx * rx + ry * ry)
+        cs2 = self.h_over_r ** 2 * self.m_star / r_star
+        cs = np.sqrt(cs2)
+        pressure = cs2 * sigma
+        tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
+        vis = self.cfg["viscosity"]
+        ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *cand,
+                                  self.want_shear, self.want_bulk, vis["bulk_f"],
+                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"], act8)
+        roche = self.roche_radii()
+        eps2 = (self.cfg["gravity"]["gas_softening"] * roche) ** 2
+        gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
+        if self.want_xsph:
+            xs, ys = vis["xsph_x"] * xsph[:, 0], vis["xsph_x"] * xsph[:, 1]
+        else:
+            xs = ys = np.zeros_like(x)
+        if full:
+            p["ax"], p["ay"], p["dsigma"], p["xsph_x"], p["xsph_y"] = ax, ay, dsigma, xs, ys
+        else:
+            for key, new in (("ax", ax), ("ay", ay), ("dsigma", dsigma), ("xsph_x", xs), ("xsph_y", ys)):
+                p[key] = np.where(active, new, p[key])
+        self._body_accel(x, y, m, roche)
+        self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
+        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
+        self._check_finite_block(active)
+        return vx, vy, active
+
+    def _body_accel(self, x, y, m, roche):
+        """b[ax, ay]: the bodies' mutual gravity and, for those that feel it, the gas (as `_evaluate`)."""
+        b = self.b
+        bacc = body_accel_mutual(b["x"], b["y"], b["m"])
+        if self.feels_gas.any():
+            delta2 = np.where(np.arange(b["x"].size) == 0, 0.0, self.cfg["gravity"]["delta"] ** 2)
+            bacc += body_accel_from_gas(x, y, m, b["x"], b["y"], self.feels_gas, roche, delta2)
+        b["ax"], b["ay"] = bacc[:, 0], bacc[:, 1]
+
+    def _check_finite_block(self, active):
+        """`_check_finite` on the rows updated now (the state of all, the derivatives of the active)."""
+        p = self.p
+        for name in ("x", "y", "vx", "vy", "sigma", "h"):
+            if not np.all(np.isfinite(p[name])):
+                return self._check_finite()
+        for name in ("dsigma", "ax", "ay", "xsph_x", "xsph_y"):
+            if not np.all(np.isfinite(p[name][active])):
+                return self._check_finite()
+        if (p["sigma"] <= 0).any() or not all(np.all(np.isfinite(self.b[k])) for k in ("ax", "ay", "x", "y")):
+            return self._check_finite()
+
+    def _remove_particles(self, vel=None):
+        """Accretion inside accretion_radius * r_Roche, and the open inner and outer boundaries.
+
+        vel: the gas velocities (vx, vy) at the current time if p[vx, vy] are not (individual
+        steps: the half-kicked velocities of the particles in the middle of their step)."""
+        p, b = self.p, self.b
+        vx_now, vy_now = vel if vel is not None else (p["vx"], p["vy"])
         rx, ry = p["x"] - b["x"][0], p["y"] - b["y"][0]
         r2 = rx * rx + ry * ry
         remove = (r2 < self.r_in ** 2) | (r2 > self.r_out ** 2)
@@ -442,8 +724,8 @@ class Simulation:
                 continue
             dm = float(p["m"][hit].sum())
             if pl["accretion"] == "growing":
-                mom_x = b["m"][k] * b["vx"][k] + float(np.sum(p["m"][hit] * p["vx"][hit]))
-                mom_y = b["m"][k] * b["vy"][k] + float(np.sum(p["m"][hit] * p["vy"][hit]))
+                mom_x = b["m"][k] * b["vx"][k] + float(np.sum(p["m"][hit] * vx_now[hit]))
+                mom_y = b["m"][k] * b["vy"][k] + float(np.sum(p["m"][hit] * vy_now[hit]))
                 b["m"][k] += dm
                 b["vx"][k], b["vy"][k] = mom_x / b["m"][k], mom_y / b["m"][k]
             b["accreted"][k] += dm
@@ -576,6 +858,8 @@ class Simulation:
     def to_dataset(self) -> xr.Dataset:
         p, b = self.p, self.b
         data = {f"gas_{k}": ("particle", p[k]) for k in GAS_FIELDS}
+        if "rung" in p:   # individual steps: the rungs of the next cycle (written at synchronisation points only)
+            data["gas_rung"] = ("particle", p["rung"])
         for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted"):
             data[f"body_{k}"] = ("body", b[k])
         orbit = np.full((self.n_planets, 5), np.nan)
@@ -611,6 +895,8 @@ class Simulation:
             "lost_inner": self.lost_inner, "lost_outer": self.lost_outer, "mass_initial": self.mass_initial,
             "next_pid": self.next_pid, "next_record": self.next_record, "next_profile": self.next_profile,
             "next_checkpoint": self.next_checkpoint, "map_index": self.map_index,
+            "updates": self.updates, "body_rung": self.body_rung, "woken": self.woken,
+            "evaluations": self.evaluations,
             "time_unit_code": self.time_unit, "time_unit": self.cfg["output"]["time_unit"],
             "map_extent": list(self.map_extent), "config": io.config_to_attr(self.cfg),
             "sphcore_version": io.project_version(), "units": "code: G=1, AU, Msun, yr/2pi",
@@ -647,6 +933,10 @@ class Simulation:
         sim.t, sim.t_offset, sim.step_count, sim.dt_next = float(a["t"]), float(a["t_offset"]), int(a["step"]), float(a["dt_next"])
         sim.lost_inner, sim.lost_outer = float(a["lost_inner"]), float(a["lost_outer"])
         sim.mass_initial, sim.next_pid = float(a["mass_initial"]), int(a["next_pid"])
+        sim.updates, sim.body_rung = int(a.get("updates", 0)), int(a.get("body_rung", 0))
+        sim.woken, sim.evaluations = int(a.get("woken", 0)), int(a.get("evaluations", 0))
+        if sim.individual and "rung" not in sim.p:
+            raise io.CheckpointError("integrator.individual: the restart file has no rungs (written by global stepping)")
         sim.next_checkpoint = float(a["next_checkpoint"])
         if cfg["output"] == stored["output"]:
             sim.next_record, sim.next_profile = float(a["next_record"]), float(a["next_profile"])
@@ -676,6 +966,8 @@ class Simulation:
 
     def _load_state(self, ds):
         self.p = {k: ds[f"gas_{k}"].values.copy() for k in GAS_FIELDS}
+        if "gas_rung" in ds and self.individual:
+            self.p["rung"] = ds["gas_rung"].values.astype(np.int64)
         self.b = {k: ds[f"body_{k}"].values.copy() for k in ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted")}
         if self.b["x"].size != 1 + self.n_planets:
             raise io.CheckpointError(f"restart file has {self.b['x'].size - 1} planets, parameters have {self.n_planets}")
@@ -707,4 +999,6 @@ class Simulation:
         sim.mass_initial = float(np.sum(sim.p["m"]))
         sim._evaluate(sim.p["vx"], sim.p["vy"], sim.p["sigma"])
         sim.dt_next = sim._timestep()
+        if sim.individual:
+            sim._assign_rungs()
         return sim

@@ -24,3 +24,90 @@ def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu):
         t_v = c_visc * hi * hi / nu if nu > 0.0 else np.inf
         dt[i] = min(t_c, t_f, t_v)
     return dt
+
+
+# ---------------------------------------------------------------------------------------------
+# Individual (hierarchical power-of-two) timesteps: helpers of `Simulation._step_block`.
+# Rung k has the step dt_max / 2^k; times inside a cycle of length dt_max are integers
+# ("ticks", 2^TICK_BITS per cycle), so synchronisation tests are exact.
+
+TICK_BITS = 48        # deepest possible rung (a particle may go below max_levels inside a cycle)
+WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower than its neighbours'
+
+
+def rungs_for(dt, dt_max):
+    """Smallest k >= 0 with dt_max / 2^k <= dt (elementwise; exact in floating point)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.ceil(np.log2(dt_max / dt))
+    k = np.clip(np.nan_to_num(k, nan=TICK_BITS, posinf=TICK_BITS), 0, TICK_BITS).astype(np.int64)
+    k += (np.ldexp(dt_max, -k) > dt) & (k < TICK_BITS)   # log2 rounding
+    return k
+
+
+def choose_dt_max(dt, max_levels, tries=8):
+    """Cycle length dt_max for per-particle limits dt (> 0): the one of
+    dt_top * 2^(-j/tries), j = 0..tries-1, with dt_top = min(max dt, 2^max_levels min dt), that
+    minimises the updates per unit time sum_i 2^k_i / dt_max (so the rungs fit the actual spread
+    of dt instead of a power of two of the largest one). dt_max <= 2^max_levels min dt: every
+    particle fits in max_levels rungs at the start of the cycle."""
+    lo, hi = float(dt.min()), float(dt.max())
+    top = min(hi, math.ldexp(lo, max_levels))
+    best, best_rate = top, np.inf
+    for j in range(tries):
+        dm = top * 2.0 ** (-j / tries)
+        rate = float(np.sum(np.ldexp(1.0, rungs_for(dt, dm)))) / dm
+        if rate < best_rate:
+            best, best_rate = dm, rate
+    return best
+
+
+@njit(cache=True)
+def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag):
+    """max(rung_j over the candidate leaves of i's leaf) - lag for every particle i: the slowest
+    rung i may have (Saitoh & Makino 2009). The candidate leaves (`leafpass.leaf_candidates`)
+    hold every neighbour of the leaf's particles, so this bound is conservative."""
+    n = rung.size
+    n_leaf = cstart.size - 1
+    lmax = np.full(n_leaf, -1, dtype=np.int64)
+    for i in range(n):
+        lf = i // leaf_size
+        if rung[i] > lmax[lf]:
+            lmax[lf] = rung[i]
+    out = np.empty(n, dtype=np.int64)
+    for leaf in range(n_leaf):
+        f = -1
+        for c in range(cstart[leaf], cstart[leaf + 1]):
+            f = max(f, lmax[cleaf[c]])
+        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+            out[i] = f - lag
+    return out
+
+
+@njit(cache=True)
+def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach):
+    """uint8 mask of the particles j within reach (hmax_L + h_j) of the box of a leaf L that
+    holds an active particle (box, hmax from `leafpass.leaf_candidates`; p2 leaves at the bottom
+    level): a superset of the neighbours of the active particles (r_ij < h_i + h_j), whose
+    Sigma, divergence, stress and pressure the force on an active particle needs; reach > 1
+    covers a growth of h after the density pass. One box-point test per candidate particle."""
+    n = active.size
+    n_leaf = cstart.size - 1
+    out = np.zeros(n, dtype=np.uint8)
+    for leaf in range(n_leaf):
+        any_active = False
+        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+            if active[i]:
+                any_active = True
+                break
+        if not any_active:
+            continue
+        bl = p2 + leaf
+        for c in range(cstart[leaf], cstart[leaf + 1]):
+            j0 = cleaf[c] * leaf_size
+            for j in range(j0, min(n, j0 + leaf_size)):
+                dx = max(box[bl, 0] - x[j], 0.0, x[j] - box[bl, 1])
+                dy = max(box[bl, 2] - y[j], 0.0, y[j] - box[bl, 3])
+                s = reach * (box[bl, 4] + h[j])
+                if dx * dx + dy * dy < s * s:
+                    out[j] = 1
+    return out

@@ -1,0 +1,134 @@
+"""Individual (hierarchical power-of-two) timesteps versus global stepping, reference disc.
+
+    python benchmarks/individual_steps.py [--n 10000] [--orbits 20] [--max-levels 8]
+                                          [--control-safety 0.8] [--bins 45]
+
+Setup: params/reference.yaml (disc 1-10 AU, 0.01 Msun, Sigma ~ r^-3/4, H/r = 0.05, nu0,
+bulk viscosity, XSPH, 100 neighbours, Jupiter on a fixed circular orbit at 5.2 AU accreting
+without growing) at N = --n particles, run for --orbits orbits of the planet three times:
+
+  - global: one global timestep (the default integrator);
+  - individual: `integrator.individual: true` with `integrator.max_levels`;
+  - control: global stepping with `integrator.safety` = --control-safety, to show how much the
+    gap profile changes with the timestep alone (the size of a difference that is not an error
+    of the individual scheme).
+
+The runs share one process (NUMBA_NUM_THREADS=1, set by this script in the worker) and are
+advanced in lockstep (always the one that is behind in simulated time), so they see the same
+machine load and their wall / CPU time ratios are meaningful on a shared machine. Numba
+compilation / cache loading is done beforehand on a small disc. Times cover the time stepping
+only (not the initial evaluation or outputs).
+
+Reported per run: steps (global steps or individual cycles), force evaluations (passes),
+particle updates (force evaluations of single particles = closing kicks) per orbit, woken
+particles, wall and CPU time; and the L1 difference of the azimuthally averaged SPH Sigma(r)
+profile (`sim.profiles["sigma_sph"]`, --bins bins over 1-10 AU) after --orbits orbits to the
+global run, L1 = sum_bins |S - S_global| / sum_bins S_global over the bins filled in both.
+All runs end at the first step end at or after --orbits orbits (an individual cycle can end
+up to dt_max later than a global step: the end times are in the CSV).
+
+Writes results/benchmarks/individual_steps.csv and prints a Markdown table.
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _util  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def config(n, orbits, bins, individual=False, max_levels=8, safety=1.0):
+    from sphcore.config import load_config, validate
+    cfg = load_config(ROOT / "params" / "reference.yaml")
+    cfg["name"] = "individual_steps"
+    cfg["disc"]["n_particles"] = n
+    cfg["integrator"].update({"individual": individual, "max_levels": max_levels, "safety": safety})
+    cfg["output"].update({"profile_every": orbits, "profile_bins": bins, "checkpoint_every": 1e9,
+                          "progress_every": 1e9, "record_every": 1e9})
+    return validate(cfg)
+
+
+def _warm():
+    from sphcore.simulation import Simulation
+    for ind in (False, True):
+        sim = Simulation.from_config(config(600, 1.0, 8, individual=ind), log=lambda m: None)
+        sim.step()
+        sim._outputs_due()
+
+
+def worker(a):
+    import numpy as np
+    from sphcore.simulation import Simulation
+    _warm()
+    runs = {"global": config(a.n, a.orbits, a.bins),
+            "individual": config(a.n, a.orbits, a.bins, individual=True, max_levels=a.max_levels)}
+    if a.control_safety > 0:
+        runs["control"] = config(a.n, a.orbits, a.bins, safety=a.control_safety)
+    sims = {k: Simulation.from_config(c, log=lambda m: None) for k, c in runs.items()}
+    for s in sims.values():
+        s._outputs_due()
+    wall = dict.fromkeys(sims, 0.0)
+    cpu = dict.fromkeys(sims, 0.0)
+    load0 = _util.load_average()
+    t_end = a.orbits * sims["global"].time_unit
+    while True:
+        behind = [k for k, s in sims.items() if s.t < t_end]
+        if not behind:
+            break
+        k = min(behind, key=lambda k: sims[k].t)
+        s = sims[k]
+        w0, c0 = time.perf_counter(), time.process_time()
+        s.step()
+        wall[k] += time.perf_counter() - w0
+        cpu[k] += time.process_time() - c0
+        s._outputs_due()
+    prof = {k: np.asarray(s.profiles["sigma_sph"][-1]) for k, s in sims.items()}
+    rows = []
+    g = sims["global"]
+    for k, s in sims.items():
+        ok = np.isfinite(prof[k]) & np.isfinite(prof["global"])
+        l1 = float(np.sum(np.abs(prof[k][ok] - prof["global"][ok])) / np.sum(prof["global"][ok]))
+        orbits = s.t / s.time_unit
+        rows.append({
+            "run": k, "n": a.n, "max_levels": a.max_levels if k == "individual" else "",
+            "safety": s.cfg["integrator"]["safety"], "t_end_orbits": orbits,
+            "steps": s.step_count, "evaluations": s.evaluations, "updates": s.updates,
+            "updates_per_orbit": s.updates / orbits, "woken": s.woken,
+            "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(s.p["x"].size),
+            "disc_mass_final": float(s.p["m"].sum()),
+            "mass_budget_error": float((s.p["m"].sum() + s.lost_inner + s.lost_outer + s.b["accreted"].sum()
+                                        - s.mass_initial) / s.mass_initial),
+            "l1_vs_global": l1, "bins_compared": int(ok.sum()),
+            "updates_ratio_global_over": (g.updates / (g.t / g.time_unit)) / (s.updates / orbits),
+            "wall_ratio_global_over": wall["global"] / wall[k], "cpu_ratio_global_over": cpu["global"] / cpu[k],
+            "load_start": load0, "load_end": _util.load_average(),
+        })
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--worker", action="store_true")
+    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--orbits", type=float, default=20.0)
+    ap.add_argument("--max-levels", type=int, default=8)
+    ap.add_argument("--control-safety", type=float, default=0.8, help="0: no control run")
+    ap.add_argument("--bins", type=int, default=45)
+    a = ap.parse_args()
+    if a.worker:
+        _util.emit(worker(a))
+        return
+    args = ["--n", str(a.n), "--orbits", str(a.orbits), "--max-levels", str(a.max_levels),
+            "--control-safety", str(a.control_safety), "--bins", str(a.bins)]
+    rows = _util.run_worker("individual_steps.py", args[:0] + args, threads=1)
+    _util.write_csv("individual_steps.csv", rows)
+    _util.print_table(rows, ["run", "n", "safety", "t_end_orbits", "steps", "evaluations", "updates_per_orbit",
+                             "updates_ratio_global_over", "woken", "wall_s", "cpu_s", "wall_ratio_global_over",
+                             "cpu_ratio_global_over", "l1_vs_global", "mass_budget_error", "load_end"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,228 @@
+"""Individual (hierarchical power-of-two) timesteps: `integrator.individual` (Simulation._step_block).
+
+Physical facts checked with individual steps, each against global stepping on the same setup:
+Kepler orbits of (nearly) pressureless test particles keep energy and angular momentum, the mass
+budget closes exactly with accretion and open boundaries, the neighbours of a particle whose step
+shrinks are woken in time, the viscous ring follows the analytic solution as closely as with
+global steps, and a restart equals an uninterrupted run bit for bit. The default (global)
+stepping is unchanged, and with max_levels = 0 the individual scheme reduces to it exactly.
+"""
+import copy
+
+import numpy as np
+import pytest
+
+import sphcore.simulation as simulation
+from sphcore import io, ringtest
+from sphcore.config import validate
+from sphcore.neighbours import LEAF
+from sphcore.simulation import Simulation
+from sphcore.timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for
+
+from test_restart import USER, USER_FREE, T, T_FREE, assert_same_run, run_to
+
+QUIET = dict(log=lambda msg: None)
+
+
+def with_integrator(user, **integrator):
+    user = copy.deepcopy(user)
+    user.setdefault("integrator", {}).update(integrator)
+    return user
+
+
+def by_pid(sim, key):
+    return sim.p[key][np.argsort(sim.p["pid"])]
+
+
+# ---------------------------------------------------------------------------------- rung helpers
+def test_rungs_fit_the_limits():
+    rng = np.random.default_rng(1)
+    dt = 10.0 ** rng.uniform(-3, 0, 1000)
+    dt_max = choose_dt_max(dt, 8)
+    k = rungs_for(dt, dt_max)
+    step = np.ldexp(dt_max, -k)
+    # every particle's step is within its limit and more than half of it (unless on rung 0)
+    assert np.all(step <= dt)
+    assert np.all((step > 0.5 * dt) | (k == 0))
+    # at most max_levels rungs are needed at a synchronisation point
+    assert k.max() <= 8 and dt_max <= np.ldexp(dt.min(), 8)
+    # the chosen dt_max is no worse than the plain choice dt_max = max dt
+    assert np.sum(np.ldexp(1.0, k)) / dt_max <= np.sum(np.ldexp(1.0, rungs_for(dt, dt.max()))) / dt.max()
+
+
+def test_neighbour_floor_is_the_fastest_candidate_rung_minus_the_lag():
+    # 3 leaves; leaf 0 sees leaves 0 and 1, leaf 1 sees all, leaf 2 sees 1 and 2
+    n = 3 * LEAF
+    rung = np.zeros(n, dtype=np.int64)
+    rung[2 * LEAF + 3] = 7
+    cstart = np.array([0, 2, 5, 7])
+    cleaf = np.array([0, 1, 0, 1, 2, 1, 2])
+    floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, 2)
+    assert np.all(floor[:LEAF] == -2) and np.all(floor[LEAF:] == 5)
+
+
+# ---------------------------------------------------------------------------------- global mode
+def test_global_stepping_is_the_default_and_unchanged():
+    cfg = validate(USER)
+    assert cfg["integrator"]["individual"] is False
+    sim = Simulation.from_config(cfg, **QUIET)
+    for _ in range(5):
+        sim.step()
+    assert "rung" not in sim.p and "rung" not in sim.to_dataset()
+    # one update per particle and step: between 5 x the final and 5 x the initial count
+    assert 5 * sim.p["x"].size <= sim.updates <= 5 * 1000 and sim.evaluations == 5
+
+
+def test_single_level_equals_global_stepping_bitwise():
+    # max_levels = 0: every particle on rung 0, one substep per cycle = the global KDK step
+    # (same operations in the same order), so the states agree bit for bit
+    g = Simulation.from_config(validate(USER), **QUIET)
+    s = Simulation.from_config(validate(with_integrator(USER, individual=True, max_levels=0)), **QUIET)
+    for _ in range(20):
+        g.step()
+        s.step()
+    assert s.t == g.t and s.updates == g.updates
+    for key in ("x", "y", "vx", "vy", "sigma", "h", "ax", "ay"):
+        assert np.array_equal(by_pid(g, key), by_pid(s, key)), key
+
+
+# ---------------------------------------------------------------------------------- Kepler
+def kepler_config(individual):
+    """Nearly pressureless test particles (H/r = 1e-3, no viscosity) on circular Kepler orbits
+    between 1 and 8 AU: the force limit sqrt(h/a) spreads the steps over four rungs."""
+    return validate({
+        "name": "kepler", "disc": {"n_particles": 800, "r_in": 1.0, "r_out": 8.0, "mass": 1e-6,
+                                   "boundary_in": 0.5, "boundary_out": 20.0},
+        "eos": {"h_over_r": 0.001}, "viscosity": {"nu": 0.0, "bulk": False, "xsph": False},
+        "sph": {"n_neighbours": 30}, "integrator": {"individual": individual},
+        "output": {"t_ref_radius": 1.0, "progress_every": 1e9, "checkpoint_every": 1e9}})
+
+
+def kepler_invariants(sim):
+    x, y, vx, vy = (by_pid(sim, k) for k in ("x", "y", "vx", "vy"))
+    return 0.5 * (vx * vx + vy * vy) - sim.m_star / np.hypot(x, y), x * vy - y * vx
+
+
+@pytest.fixture(scope="module")
+def kepler_runs():
+    out = {}
+    for individual in (False, True):
+        sim = Simulation.from_config(kepler_config(individual), **QUIET)
+        e0, l0 = kepler_invariants(sim)
+        while sim.t < sim.time_unit:   # one orbit at 1 AU
+            sim.step()
+        e1, l1 = kepler_invariants(sim)
+        out[individual] = (sim, np.max(np.abs(e1 / e0 - 1)), np.max(np.abs(l1 / l0 - 1)))
+    return out
+
+
+def test_kepler_orbits_keep_energy_and_angular_momentum(kepler_runs):
+    sim, d_e, d_l = kepler_runs[True]
+    g, d_e_g, d_l_g = kepler_runs[False]
+    assert sim.p["x"].size == g.p["x"].size == 800   # nobody left the disc
+    assert np.bincount(sim.p["rung"]).size >= 3       # several rungs in use
+    # measured: max |dE/E| 4.6e-5 (global 8.0e-5: its steps are all the smallest one, but the
+    # weak pressure forces differ); bound 3e-4, and at most 3x the global error
+    assert d_e < 3e-4 and d_e < 3 * d_e_g
+    # a leapfrog step in a central field keeps r x v exactly, also a step cut short by a wake-up
+    # (its drift is corrected): measured 1.2e-8 (global 9e-9, from the pressure forces); bound 1e-7
+    assert d_l < 1e-7
+    # fewer particle updates: measured 9374 vs 23200
+    assert sim.updates < 0.6 * g.updates
+
+
+# ---------------------------------------------------------------------------------- wake-up, mass
+WAKE_USER = {
+    "name": "wake", "disc": {"n_particles": 1500, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
+    "planets": [{"mass": 3.0, "a": 5.2, "e": 0.5, "orbit": "fixed", "accretion": "fixed"}],
+    "sph": {"n_neighbours": 40}, "integrator": {"individual": True},
+    "output": {"progress_every": 1e9, "checkpoint_every": 1e9}}
+
+
+def run_checking_wakeup(monkeypatch, wake_levels):
+    """0.3 orbits of a 3 Mjup planet on an eccentric orbit (e = 0.5) through the disc; after the
+    rung update of every substep, count the particles whose step ends later than the next
+    synchronisation point of (fastest candidate-neighbour rung - WAKE_LEVELS)."""
+    monkeypatch.setattr(simulation, "WAKE_LEVELS", wake_levels)
+    orig = Simulation._new_rungs
+    late = [0, 0]
+
+    def checked(self, tnow, active):
+        orig(self, tnow, active)
+        p = self.p
+        cstart, cleaf = self._terms_input[11][:2]
+        floor = np.clip(neighbour_rung_floor(p["rung"], cstart, cleaf, LEAF, WAKE_LEVELS), 0, TICK_BITS)
+        flen = np.left_shift(np.int64(1), TICK_BITS - floor)
+        late[0] += int(np.sum(p["t1"] > (tnow // flen + 1) * flen))
+        late[1] += p["t1"].size
+
+    monkeypatch.setattr(Simulation, "_new_rungs", checked)
+    sim = Simulation.from_config(validate(WAKE_USER), **QUIET)
+    while sim.t < 0.3 * sim.time_unit:
+        sim.step()
+    return sim, late
+
+
+def test_neighbours_of_a_fast_particle_are_woken_in_time(monkeypatch):
+    sim, late = run_checking_wakeup(monkeypatch, WAKE_LEVELS)
+    assert late[1] > 10000 and late[0] == 0
+    assert sim.woken > 0                      # measured 21 wake-ups in 15 cycles
+    # the mass budget closes exactly with accretion and open boundaries at every substep
+    # (measured: relative error 0.0; 1 % of the disc accreted)
+    accreted = float(sim.b["accreted"].sum())
+    assert accreted > 0.001 * sim.mass_initial
+    total = float(sim.p["m"].sum()) + sim.lost_inner + sim.lost_outer + accreted
+    assert total == pytest.approx(sim.mass_initial, rel=1e-13)
+
+
+def test_without_wakeup_neighbours_would_be_late(monkeypatch):
+    # the check above has teeth: with the wake-up off (lag 100), steps end too late
+    _, late = run_checking_wakeup(monkeypatch, 100)
+    assert late[0] > 0
+
+
+# ---------------------------------------------------------------------------------- viscous ring
+def test_viscous_ring_as_accurate_as_global_stepping():
+    l1 = {}
+    for individual in (False, True):
+        cfg = ringtest.ring_config("nu", n_particles=4000)
+        cfg["integrator"]["individual"] = individual
+        sim = Simulation.from_config(validate(cfg), **QUIET)
+        while sim.t < 6e5 * sim.time_unit:
+            sim.step()
+            sim._outputs_due()
+        rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+        l1[individual] = [ringtest.l1_error(cfg, rc, s, ringtest.analytic_tau(cfg, t))
+                          for t, s in zip(sim.profiles["time"], sim.profiles["sigma_sph"])]
+    assert len(l1[True]) == len(l1[False]) == 3
+    # measured L1 vs the analytic profile (4000 particles): global 0.077, 0.045, 0.107;
+    # individual 0.078, 0.046, 0.108. Bound: within 0.01 of global at each time, < 0.15
+    assert np.all(np.abs(np.subtract(l1[True], l1[False])) < 0.01)
+    assert max(l1[True]) < 0.15
+
+
+# ---------------------------------------------------------------------------------- restarts
+def test_restart_is_bitwise_identical_with_individual_steps(tmp_path):
+    user = with_integrator(USER, individual=True)
+    sim_a, path_a = run_to(user, T, tmp_path / "a")
+    _, half = run_to(user, T / 2, tmp_path / "b")
+    ds_half = io.read_verified(half)
+    assert "gas_rung" in ds_half and 0.5 * T <= ds_half.attrs["t"] / ds_half.attrs["time_unit_code"] < T
+    sim_b = Simulation.from_dataset(ds_half, validate(user), **QUIET)
+    path_b = sim_b.run(T, str(tmp_path / "b"))
+    for key in sim_a.p:
+        assert np.array_equal(sim_a.p[key], sim_b.p[key]), key
+    assert sim_a.updates == sim_b.updates and sim_a.woken == sim_b.woken
+    assert_same_run(io.read_verified(path_a), io.read_verified(path_b))
+
+
+def test_restart_free_planet_individual_steps(tmp_path):
+    # free bodies step on the substeps (at most their own rung): star and planet integrated
+    user = with_integrator(USER_FREE, individual=True)
+    _, path_a = run_to(user, T_FREE, tmp_path / "a")
+    _, half = run_to(user, T_FREE / 2, tmp_path / "b")
+    sim_b = Simulation.from_dataset(io.read_verified(half), validate(user), **QUIET)
+    path_b = sim_b.run(T_FREE, str(tmp_path / "b"))
+    ds_a = io.read_verified(path_a)
+    assert ds_a["body_accreted"].values[1] > 0.0
+    assert_same_run(ds_a, io.read_verified(path_b))
