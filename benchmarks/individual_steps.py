@@ -38,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+GAP = (3.5, 7.5)   # AU: the gap region (the disc of benchmarks/gap_convergence.py)
 
 
 def config(n, orbits, bins, individual=False, max_levels=8, safety=1.0):
@@ -67,10 +68,23 @@ def worker(a):
             "individual": config(a.n, a.orbits, a.bins, individual=True, max_levels=a.max_levels)}
     if a.control_safety > 0:
         runs["control"] = config(a.n, a.orbits, a.bins, safety=a.control_safety)
+    if a.individual_safety > 0:
+        runs["individual_s"] = config(a.n, a.orbits, a.bins, individual=True, max_levels=a.max_levels,
+                                      safety=a.individual_safety)
     sims = {k: Simulation.from_config(c, log=lambda m: None) for k, c in runs.items()}
     for s in sims.values():
         s._outputs_due()
     wall = dict.fromkeys(sims, 0.0)
+    # potential of individual steps at each synchronisation point of the individual run:
+    # global rate N / dt_min over the rate sum_i 1/dt_i (exact per-particle limits) and over
+    # sum_i 2^k_i / dt_max (the rungs actually assigned)
+    ideal, rungs = [], []
+
+    def potential(s):
+        dt, _ = s._dt_limits()
+        ideal.append(dt.size / dt.min() / np.sum(1.0 / dt))
+        rungs.append(dt.size / dt.min() / (np.sum(np.ldexp(1.0, s.p["rung"])) / s.dt_next))
+    potential(sims["individual"])
     cpu = dict.fromkeys(sims, 0.0)
     load0 = _util.load_average()
     t_end = a.orbits * sims["global"].time_unit
@@ -85,28 +99,39 @@ def worker(a):
         wall[k] += time.perf_counter() - w0
         cpu[k] += time.process_time() - c0
         s._outputs_due()
+        if k == "individual" and s.t < t_end:
+            potential(s)
     prof = {k: np.asarray(s.profiles["sigma_sph"][-1]) for k, s in sims.items()}
     rows = []
     g = sims["global"]
     for k, s in sims.items():
         ok = np.isfinite(prof[k]) & np.isfinite(prof["global"])
         l1 = float(np.sum(np.abs(prof[k][ok] - prof["global"][ok])) / np.sum(prof["global"][ok]))
+        rc = 0.5 * (s.r_edges[1:] + s.r_edges[:-1])
+        gap = ok & (rc > GAP[0]) & (rc < GAP[1])
+        l1_gap = float(np.sum(np.abs(prof[k][gap] - prof["global"][gap])) / np.sum(prof["global"][gap]))
         orbits = s.t / s.time_unit
         rows.append({
             "run": k, "n": a.n, "max_levels": a.max_levels if k == "individual" else "",
             "safety": s.cfg["integrator"]["safety"], "t_end_orbits": orbits,
             "steps": s.step_count, "evaluations": s.evaluations, "updates": s.updates,
             "updates_per_orbit": s.updates / orbits, "woken": s.woken,
+            "gradient_rows_per_orbit": (s.gradient_rows if s.individual else s.updates) / orbits,
             "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(s.p["x"].size),
             "disc_mass_final": float(s.p["m"].sum()),
             "mass_budget_error": float((s.p["m"].sum() + s.lost_inner + s.lost_outer + s.b["accreted"].sum()
                                         - s.mass_initial) / s.mass_initial),
-            "l1_vs_global": l1, "bins_compared": int(ok.sum()),
+            "l1_vs_global": l1, "bins_compared": int(ok.sum()), "l1_gap_vs_global": l1_gap,
+            "bins_gap": int(gap.sum()),
+            "potential_exact_mean": float(np.mean(ideal)) if k == "individual" else "",
+            "potential_rungs_mean": float(np.mean(rungs)) if k == "individual" else "",
             "updates_ratio_global_over": (g.updates / (g.t / g.time_unit)) / (s.updates / orbits),
             "wall_ratio_global_over": wall["global"] / wall[k], "cpu_ratio_global_over": cpu["global"] / cpu[k],
             "load_start": load0, "load_end": _util.load_average(),
         })
-    return rows
+    profiles = [{"r": float(r), **{k: float(v[i]) for k, v in prof.items()}}
+                for i, r in enumerate(0.5 * (g.r_edges[1:] + g.r_edges[:-1]))]
+    return {"rows": rows, "profiles": profiles}
 
 
 def main():
@@ -116,18 +141,24 @@ def main():
     ap.add_argument("--orbits", type=float, default=20.0)
     ap.add_argument("--max-levels", type=int, default=8)
     ap.add_argument("--control-safety", type=float, default=0.8, help="0: no control run")
+    ap.add_argument("--individual-safety", type=float, default=0.5,
+                    help="a second individual run at this integrator.safety; 0: none")
     ap.add_argument("--bins", type=int, default=45)
     a = ap.parse_args()
     if a.worker:
         _util.emit(worker(a))
         return
     args = ["--n", str(a.n), "--orbits", str(a.orbits), "--max-levels", str(a.max_levels),
-            "--control-safety", str(a.control_safety), "--bins", str(a.bins)]
-    rows = _util.run_worker("individual_steps.py", args[:0] + args, threads=1)
+            "--control-safety", str(a.control_safety), "--individual-safety", str(a.individual_safety),
+            "--bins", str(a.bins)]
+    out = _util.run_worker("individual_steps.py", args, threads=1)
+    rows = out["rows"]
     _util.write_csv("individual_steps.csv", rows)
+    _util.write_csv("individual_steps_profiles.csv", out["profiles"])
     _util.print_table(rows, ["run", "n", "safety", "t_end_orbits", "steps", "evaluations", "updates_per_orbit",
-                             "updates_ratio_global_over", "woken", "wall_s", "cpu_s", "wall_ratio_global_over",
-                             "cpu_ratio_global_over", "l1_vs_global", "mass_budget_error", "load_end"])
+                             "updates_ratio_global_over", "gradient_rows_per_orbit", "woken", "wall_s", "cpu_s", "wall_ratio_global_over",
+                             "cpu_ratio_global_over", "l1_vs_global", "l1_gap_vs_global", "n_final",
+                             "potential_exact_mean", "potential_rungs_mean", "mass_budget_error", "load_end"])
 
 
 if __name__ == "__main__":

@@ -13,6 +13,11 @@ the symplectic leapfrog); fixed-orbit bodies follow their Kepler orbit exactly. 
 dt = safety * min_i min(C_cour h_i / (c_i + h_i |div_i| + v_sig,i), C_force sqrt(h_i / |a_i|),
 C_visc h_i^2 / nu), and at most 1/body_steps_per_orbit of the innermost planet's period.
 
+Individual timesteps (integrator.individual, `_step_block`): the same KDK leapfrog per particle
+with power-of-two steps dt_max / 2^k; one `step()` is then one cycle dt_max between full
+synchronisation points (outputs, checkpoints and the energy check happen only there). The
+default, global stepping, is a separate code path and unchanged.
+
 Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
 nothing. As soon as one planet is free, the star is integrated too: an inertial frame in which
 the star feels the planets and all gas, with the total momentum set to zero at release.
@@ -59,6 +64,7 @@ class Simulation:
         self.body_rung = 0        # individual steps: rung of the free bodies in the current cycle
         self.woken = 0            # individual steps: particles woken by a faster neighbour so far
         self.evaluations = 0      # force evaluations (global: one per step; individual: one per substep)
+        self.gradient_rows = 0    # individual steps: rows of the density/gradient passes (active + neighbours)
         self.lost_inner = 0.0
         self.lost_outer = 0.0
         self.next_pid = 0
@@ -650,6 +656,7 @@ class Simulation:
                                                        self.want_shear, self.want_xsph, need)
         if not full:   # rows outside the support still enter the branch-free force sums (times 0)
             div = np.where(need.view(np.bool_), div, 0.0)
+        self.gradient_rows += int(np.count_nonzero(need))
         rx, ry = x - b["x"][0], y - b["y"][0]
         r_star = np.sqrt(rx * rx + ry * ry)
         cs2 = self.h_over_r ** 2 * self.m_star / r_star
@@ -896,7 +903,7 @@ class Simulation:
             "next_pid": self.next_pid, "next_record": self.next_record, "next_profile": self.next_profile,
             "next_checkpoint": self.next_checkpoint, "map_index": self.map_index,
             "updates": self.updates, "body_rung": self.body_rung, "woken": self.woken,
-            "evaluations": self.evaluations,
+            "evaluations": self.evaluations, "gradient_rows": self.gradient_rows,
             "time_unit_code": self.time_unit, "time_unit": self.cfg["output"]["time_unit"],
             "map_extent": list(self.map_extent), "config": io.config_to_attr(self.cfg),
             "sphcore_version": io.project_version(), "units": "code: G=1, AU, Msun, yr/2pi",
@@ -935,6 +942,7 @@ class Simulation:
         sim.mass_initial, sim.next_pid = float(a["mass_initial"]), int(a["next_pid"])
         sim.updates, sim.body_rung = int(a.get("updates", 0)), int(a.get("body_rung", 0))
         sim.woken, sim.evaluations = int(a.get("woken", 0)), int(a.get("evaluations", 0))
+        sim.gradient_rows = int(a.get("gradient_rows", 0))
         if sim.individual and "rung" not in sim.p:
             raise io.CheckpointError("integrator.individual: the restart file has no rungs (written by global stepping)")
         sim.next_checkpoint = float(a["next_checkpoint"])
