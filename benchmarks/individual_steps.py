@@ -1,17 +1,19 @@
 """Individual (hierarchical power-of-two) timesteps versus global stepping, reference disc.
 
     python benchmarks/individual_steps.py [--n 10000] [--orbits 20] [--max-levels 8]
-                                          [--control-safety 0.8] [--bins 45]
+                                          [--control-safety 0.8 0.5] [--individual-safety 0.5]
+                                          [--bins 45] [--tag ""]
 
 Setup: params/reference.yaml (disc 1-10 AU, 0.01 Msun, Sigma ~ r^-3/4, H/r = 0.05, nu0,
 bulk viscosity, XSPH, 100 neighbours, Jupiter on a fixed circular orbit at 5.2 AU accreting
-without growing) at N = --n particles, run for --orbits orbits of the planet three times:
+without growing) at N = --n particles, run for --orbits orbits of the planet five times:
 
   - global: one global timestep (the default integrator);
   - individual: `integrator.individual: true` with `integrator.max_levels`;
-  - control: global stepping with `integrator.safety` = --control-safety, to show how much the
-    gap profile changes with the timestep alone (the size of a difference that is not an error
-    of the individual scheme).
+  - control_<s>: global stepping with `integrator.safety` = s for each --control-safety, to
+    show how much the gap profile changes with the timestep alone; L1 is also given against
+    the one with the smallest s ("finest global");
+  - individual_s: individual steps at `integrator.safety` = --individual-safety.
 
 The runs share one process (NUMBA_NUM_THREADS=1, set by this script in the worker) and are
 advanced in lockstep (always the one that is behind in simulated time), so they see the same
@@ -27,7 +29,8 @@ global run, L1 = sum_bins |S - S_global| / sum_bins S_global over the bins fille
 All runs end at the first step end at or after --orbits orbits (an individual cycle can end
 up to dt_max later than a global step: the end times are in the CSV).
 
-Writes results/benchmarks/individual_steps.csv and prints a Markdown table.
+Writes results/benchmarks/individual_steps<tag>.csv (and the profiles in
+individual_steps<tag>_profiles.csv) and prints a Markdown table.
 """
 import argparse
 import sys
@@ -66,8 +69,9 @@ def worker(a):
     _warm()
     runs = {"global": config(a.n, a.orbits, a.bins),
             "individual": config(a.n, a.orbits, a.bins, individual=True, max_levels=a.max_levels)}
-    if a.control_safety > 0:
-        runs["control"] = config(a.n, a.orbits, a.bins, safety=a.control_safety)
+    for s in a.control_safety:
+        if s > 0:
+            runs[f"control_{s:g}"] = config(a.n, a.orbits, a.bins, safety=s)
     if a.individual_safety > 0:
         runs["individual_s"] = config(a.n, a.orbits, a.bins, individual=True, max_levels=a.max_levels,
                                       safety=a.individual_safety)
@@ -102,6 +106,8 @@ def worker(a):
         if k == "individual" and s.t < t_end:
             potential(s)
     prof = {k: np.asarray(s.profiles["sigma_sph"][-1]) for k, s in sims.items()}
+    controls = [k for k in sims if k.startswith("control_")]
+    finest = min(controls, key=lambda k: sims[k].cfg["integrator"]["safety"]) if controls else None
     rows = []
     g = sims["global"]
     for k, s in sims.items():
@@ -110,6 +116,13 @@ def worker(a):
         rc = 0.5 * (s.r_edges[1:] + s.r_edges[:-1])
         gap = ok & (rc > GAP[0]) & (rc < GAP[1])
         l1_gap = float(np.sum(np.abs(prof[k][gap] - prof["global"][gap])) / np.sum(prof["global"][gap]))
+        if finest:   # also against the global run with the smallest timestep
+            okf = np.isfinite(prof[k]) & np.isfinite(prof[finest])
+            l1_fine = float(np.sum(np.abs(prof[k][okf] - prof[finest][okf])) / np.sum(prof[finest][okf]))
+            gapf = okf & (rc > GAP[0]) & (rc < GAP[1])
+            l1_fine_gap = float(np.sum(np.abs(prof[k][gapf] - prof[finest][gapf])) / np.sum(prof[finest][gapf]))
+        else:
+            l1_fine = l1_fine_gap = ""
         orbits = s.t / s.time_unit
         rows.append({
             "run": k, "n": a.n, "max_levels": a.max_levels if k == "individual" else "",
@@ -122,7 +135,8 @@ def worker(a):
             "mass_budget_error": float((s.p["m"].sum() + s.lost_inner + s.lost_outer + s.b["accreted"].sum()
                                         - s.mass_initial) / s.mass_initial),
             "l1_vs_global": l1, "bins_compared": int(ok.sum()), "l1_gap_vs_global": l1_gap,
-            "bins_gap": int(gap.sum()),
+            "bins_gap": int(gap.sum()), "finest_global": finest or "", "l1_vs_finest_global": l1_fine,
+            "l1_gap_vs_finest_global": l1_fine_gap,
             "potential_exact_mean": float(np.mean(ideal)) if k == "individual" else "",
             "potential_rungs_mean": float(np.mean(rungs)) if k == "individual" else "",
             "updates_ratio_global_over": (g.updates / (g.t / g.time_unit)) / (s.updates / orbits),
@@ -140,24 +154,27 @@ def main():
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--orbits", type=float, default=20.0)
     ap.add_argument("--max-levels", type=int, default=8)
-    ap.add_argument("--control-safety", type=float, default=0.8, help="0: no control run")
+    ap.add_argument("--control-safety", type=float, nargs="+", default=[0.8, 0.5],
+                    help="global control runs at these safety factors; 0: none")
     ap.add_argument("--individual-safety", type=float, default=0.5,
                     help="a second individual run at this integrator.safety; 0: none")
     ap.add_argument("--bins", type=int, default=45)
+    ap.add_argument("--tag", default="", help="suffix of the CSV names (individual_steps<tag>.csv)")
     a = ap.parse_args()
     if a.worker:
         _util.emit(worker(a))
         return
     args = ["--n", str(a.n), "--orbits", str(a.orbits), "--max-levels", str(a.max_levels),
-            "--control-safety", str(a.control_safety), "--individual-safety", str(a.individual_safety),
+            "--control-safety", *map(str, a.control_safety), "--individual-safety", str(a.individual_safety),
             "--bins", str(a.bins)]
     out = _util.run_worker("individual_steps.py", args, threads=1)
     rows = out["rows"]
-    _util.write_csv("individual_steps.csv", rows)
-    _util.write_csv("individual_steps_profiles.csv", out["profiles"])
+    _util.write_csv(f"individual_steps{a.tag}.csv", rows)
+    _util.write_csv(f"individual_steps{a.tag}_profiles.csv", out["profiles"])
     _util.print_table(rows, ["run", "n", "safety", "t_end_orbits", "steps", "evaluations", "updates_per_orbit",
                              "updates_ratio_global_over", "gradient_rows_per_orbit", "woken", "wall_s", "cpu_s", "wall_ratio_global_over",
-                             "cpu_ratio_global_over", "l1_vs_global", "l1_gap_vs_global", "n_final",
+                             "cpu_ratio_global_over", "l1_vs_global", "l1_gap_vs_global", "l1_vs_finest_global",
+                             "l1_gap_vs_finest_global", "n_final",
                              "potential_exact_mean", "potential_rungs_mean", "mass_budget_error", "load_end"])
 
 

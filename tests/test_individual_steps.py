@@ -226,3 +226,9 @@ def test_restart_free_planet_individual_steps(tmp_path):
     ds_a = io.read_verified(path_a)
     assert ds_a["body_accreted"].values[1] > 0.0
     assert_same_run(ds_a, io.read_verified(path_b))
+
+
+def test_max_levels_is_checked():
+    from sphcore.config import ConfigError
+    with pytest.raises(ConfigError, match="integrator.max_levels"):
+        validate(with_integrator(USER, individual=True, max_levels=31))
