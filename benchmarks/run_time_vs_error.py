@@ -1,6 +1,7 @@
 """Run time against error: the viscous ring, and the cost per simulated orbit of the disc.
 
-    python benchmarks/run_time_vs_error.py [--ring-n 2000 5000 10000 20000 50000] [--safety 1.0 0.5]
+    python benchmarks/run_time_vs_error.py [--ring-n 2000 5000 10000 20000 50000] [--safeties 1.0 0.5]
+                                           [--integrators global individual]
                                            [--disc-n 10000 30000 100000 300000] [--threads 1]
 
 1. Viscous ring (sphcore.ringtest, variant "nu": physical shear viscosity only, Lynden-Bell &
@@ -9,7 +10,8 @@
    analytic one at t = 3e5 s and 6e5 s, versus wall time. The timestep factor is
    `integrator.safety`, which scales all three limits: in the ring the Courant limit is not
    the binding one (halving `integrator.courant` leaves dt unchanged), so varying it alone
-   would measure nothing. Global timesteps only (individual steps are not implemented yet).
+   would measure nothing. Each N and factor with global timesteps and with individual
+   power-of-two timesteps (`integrator.individual`); particle updates are counted.
 2. Reference disc: time per step (a few steps after warm-up) times steps per orbit (from the
    timestep at that resolution) = wall time per simulated orbit, against N; the fitted
    exponent of cost ~ N^k (k = 1 + 1/2 if dt ~ h ~ N^-1/2 and the step is O(N)).
@@ -27,13 +29,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
 
-def worker_ring(n, safety):
+def worker_ring(n, safety, individual=False):
     import numpy as np
     from sphcore import ringtest, units
     from sphcore.config import validate
     from sphcore.simulation import Simulation
     cfg = ringtest.ring_config("nu", n_particles=n)
     cfg["integrator"]["safety"] = safety
+    cfg["integrator"]["individual"] = bool(individual)
     cfg = validate(cfg)
     sim = Simulation.from_config(cfg, log=lambda m: None)
     sim.step()                         # compile / warm (excluded: both cached in production)
@@ -44,7 +47,8 @@ def worker_ring(n, safety):
         sim._outputs_due()
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
-    out = {"n": n, "safety": safety, "steps": sim.step_count, "wall_s": wall, "cpu_s": cpu,
+    out = {"n": n, "safety": safety, "integrator": "individual" if individual else "global",
+           "steps": sim.step_count, "updates": sim.updates, "wall_s": wall, "cpu_s": cpu,
            "load": _util.load_average(), "mean_neighbours": float(np.mean(sim.n_nb))}
     for t, sig in zip(sim.profiles["time"], sim.profiles["sigma_sph"]):
         ts = units.code_to_seconds(t)
@@ -87,11 +91,13 @@ def main():
     ap.add_argument("--steps", type=int, default=4)
     ap.add_argument("--ring-n", type=int, nargs="+", default=[2000, 5000, 10000, 20000, 50000])
     ap.add_argument("--safeties", type=float, nargs="+", default=[1.0, 0.5])
+    ap.add_argument("--integrators", nargs="+", choices=["global", "individual"], default=["global", "individual"])
+    ap.add_argument("--individual", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--disc-n", type=int, nargs="+", default=[10000, 30000, 100000, 300000])
     ap.add_argument("--threads", type=int, default=1)
     a = ap.parse_args()
     if a.worker == "ring":
-        _util.emit(worker_ring(a.n, a.safety))
+        _util.emit(worker_ring(a.n, a.safety, a.individual))
         return
     if a.worker == "disc":
         _util.emit(worker_disc(a.n, a.steps))
@@ -114,26 +120,37 @@ def main():
     print(f"cost per orbit ~ N^{k_wall:.2f} (wall), N^{k_cpu:.2f} (CPU); steps per orbit ~ N^{k_steps:.2f}")
 
     ring = []
-    for safety in a.safeties:
-        for n in a.ring_n:
-            r = _run("ring", ["--n", str(n), "--safety", str(safety)], a.threads)
-            r["threads"] = a.threads
-            ring.append(r)
-            _util.write_csv("ring_error.csv", ring)      # progressively: a long series keeps what ran
-            print(f"ring N {n} safety {safety}: {r['steps']} steps, {r['wall_s']:.1f} s, "
-                  f"L1(6e5 s) = {r.get('l1_t600000s', float('nan')):.4f} (load {r['load']:.2f})", flush=True)
+    for integ in a.integrators:
+        for safety in a.safeties:
+            for n in a.ring_n:
+                extra = ["--individual"] if integ == "individual" else []
+                r = _run("ring", ["--n", str(n), "--safety", str(safety)] + extra, a.threads)
+                r["threads"] = a.threads
+                ring.append(r)
+                _util.write_csv("ring_error.csv", ring)      # progressively: a long series keeps what ran
+                print(f"ring N {n} safety {safety} {integ}: {r['steps']} steps, {r['updates']:.3g} updates, "
+                      f"{r['wall_s']:.1f} s, L1(6e5 s) = {r.get('l1_t600000s', float('nan')):.4f} "
+                      f"(load {r['load']:.2f})", flush=True)
     # measured convergence order of the L1 error in the particle spacing (~ N^-1/2)
-    for safety in a.safeties:
-        sel = [r for r in ring if r["safety"] == safety]
-        p = float(np.polyfit(0.5 * np.log([r["n"] for r in sel]), -np.log([r["l1_t600000s"] for r in sel]), 1)[0])
-        for r in sel:
-            r["convergence_order_in_spacing"] = p
-        print(f"safety {safety}: L1 ~ dx^{p:.2f}")
+    for integ in a.integrators:
+        for safety in a.safeties:
+            sel = [r for r in ring if r["safety"] == safety and r["integrator"] == integ]
+            p = float(np.polyfit(0.5 * np.log([r["n"] for r in sel]), -np.log([r["l1_t600000s"] for r in sel]), 1)[0])
+            for r in sel:
+                r["convergence_order_in_spacing"] = p
+            print(f"{integ}, safety {safety}: L1 ~ dx^{p:.2f}")
+    # updates and CPU of individual against global steps at the same N and factor
+    for r in ring:
+        ref = [g for g in ring if g["integrator"] == "global" and g["n"] == r["n"] and g["safety"] == r["safety"]]
+        if ref:
+            r["updates_global_over_this"] = ref[0]["updates"] / r["updates"]
+            r["cpu_global_over_this"] = ref[0]["cpu_s"] / r["cpu_s"]
     _util.write_csv("ring_error.csv", ring)
-    _util.print_table(ring, ["n", "safety", "steps", "wall_s", "cpu_s", "l1_t300000s", "l1_t600000s",
+    _util.print_table(ring, ["n", "integrator", "safety", "steps", "updates", "updates_global_over_this", "wall_s",
+                             "cpu_s", "cpu_global_over_this", "l1_t300000s", "l1_t600000s",
                              "convergence_order_in_spacing", "load"])
     _util.print_table(disc, ["n", "steps_per_orbit", "wall_s_per_step", "wall_s_per_orbit", "cpu_s_per_orbit", "load"])
-    _plots(ring, disc, a.safeties, k_wall)
+    _plots(ring, disc, a.safeties, a.integrators, k_wall)
 
 
 def _run(kind, args, threads):
@@ -141,18 +158,20 @@ def _run(kind, args, threads):
     return _util.run_worker("run_time_vs_error.py", [kind] + args, threads)
 
 
-def _plots(ring, disc, safeties, k_wall):
+def _plots(ring, disc, safeties, integrators, k_wall):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
     fig, ax = plt.subplots(figsize=(6, 4))
-    for safety, mk in zip(safeties, "os^v"):
-        sel = [r for r in ring if r["safety"] == safety]
-        ax.plot([r["wall_s"] for r in sel], [r["l1_t600000s"] for r in sel], marker=mk, label=f"global dt, safety {safety}")
-        for r in sel:
-            ax.annotate(f"{r['n']}", (r["wall_s"], r["l1_t600000s"]), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
+    for integ, ls in zip(integrators, ("-", "--")):
+        for safety, mk in zip(safeties, "os^v"):
+            sel = [r for r in ring if r["safety"] == safety and r["integrator"] == integ]
+            ax.plot([r["wall_s"] for r in sel], [r["l1_t600000s"] for r in sel], marker=mk, ls=ls,
+                    label=f"{integ} dt, safety {safety}")
+            for r in sel:
+                ax.annotate(f"{r['n']}", (r["wall_s"], r["l1_t600000s"]), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time to t = 6e5 s [s]")
