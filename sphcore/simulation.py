@@ -211,7 +211,7 @@ class Simulation:
         Fills p[ax, ay, dsigma, xsph_x, xsph_y, h] and b[ax, ay]; reorders the particles along
         the Hilbert curve first (vx, vy, sigma are reordered with them and returned).
         """
-        p, b = self.p, self.b
+        p = self.p
         p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
         self._reorder()
         vx, vy, sigma = p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
@@ -232,6 +232,22 @@ class Simulation:
         p["h"] = h
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
                                                        self.want_shear, self.want_xsph)
+        ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
+                                                                         vgrad, cand)
+        p["ax"], p["ay"], p["dsigma"] = ax, ay, dsigma
+        p["xsph_x"], p["xsph_y"] = self._xsph_velocity(xsph, x)
+        self._body_accel(x, y, m, roche)
+        self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
+        # the pass inputs, kept (no copies) so that a failure can name the term (_term_report)
+        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
+        self._check_finite()
+        return vx, vy, sigma
+
+    def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, cand, active=None):
+        """Locally isothermal cs and p = cs^2 Sigma, the shear stress, and the gas accelerations:
+        hydrodynamic (`leaf_force`, on the `active` rows only if given) plus the bodies' pull.
+        Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body)."""
+        b = self.b
         rx, ry = x - b["x"][0], y - b["y"][0]
         r_star = np.sqrt(rx * rx + ry * ry)
         cs2 = self.h_over_r ** 2 * self.m_star / r_star
@@ -239,27 +255,22 @@ class Simulation:
         pressure = cs2 * sigma
         tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
         vis = self.cfg["viscosity"]
+        rows = () if active is None else (active,)
         ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *cand,
                                   self.want_shear, self.want_bulk, vis["bulk_f"],
-                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"])
+                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"], *rows)
         roche = self.roche_radii()
         eps2 = (self.cfg["gravity"]["gas_softening"] * roche) ** 2
         gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
-        p["ax"], p["ay"], p["dsigma"] = ax, ay, dsigma
+        return ax, ay, vsig, cs, pressure, tau, roche, eps2
+
+    def _xsph_velocity(self, xsph, x):
+        """The XSPH drift correction x * sum_j ... (eq. 22), or zeros without XSPH."""
         if self.want_xsph:
-            p["xsph_x"], p["xsph_y"] = vis["xsph_x"] * xsph[:, 0], vis["xsph_x"] * xsph[:, 1]
-        else:
-            p["xsph_x"] = p["xsph_y"] = np.zeros_like(x)
-        bacc = body_accel_mutual(b["x"], b["y"], b["m"])
-        if self.feels_gas.any():
-            delta2 = np.where(np.arange(b["x"].size) == 0, 0.0, self.cfg["gravity"]["delta"] ** 2)
-            bacc += body_accel_from_gas(x, y, m, b["x"], b["y"], self.feels_gas, roche, delta2)
-        b["ax"], b["ay"] = bacc[:, 0], bacc[:, 1]
-        self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
-        # the pass inputs, kept (no copies) so that a failure can name the term (_term_report)
-        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
-        self._check_finite()
-        return vx, vy, sigma
+            factor = self.cfg["viscosity"]["xsph_x"]
+            return factor * xsph[:, 0], factor * xsph[:, 1]
+        zeros = np.zeros_like(x)
+        return zeros, zeros
 
     def _check_finite(self):
         """Stop on a non-finite state or derivative: the state (x, y, v, Sigma, h) is checked first,
@@ -621,7 +632,7 @@ class Simulation:
         all are active (a synchronisation point), so the order is fixed inside a cycle.
         Returns (vx, vy, active) in the current order.
         """
-        p, b = self.p, self.b
+        p = self.p
         if not active.any():   # a substep of the free bodies only: their accelerations
             self._body_accel(p["x"], p["y"], p["m"], self.roche_radii())
             return vx, vy, active
@@ -657,23 +668,9 @@ class Simulation:
         if not full:   # rows outside the support still enter the branch-free force sums (times 0)
             div = np.where(need.view(np.bool_), div, 0.0)
         self.gradient_rows += int(np.count_nonzero(need))
-        rx, ry = x - b["x"][0], y - b["y"][0]
-        r_star = np.sqrt(rx * rx + ry * ry)
-        cs2 = self.h_over_r ** 2 * self.m_star / r_star
-        cs = np.sqrt(cs2)
-        pressure = cs2 * sigma
-        tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
-        vis = self.cfg["viscosity"]
-        ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *cand,
-                                  self.want_shear, self.want_bulk, vis["bulk_f"],
-                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"], act8)
-        roche = self.roche_radii()
-        eps2 = (self.cfg["gravity"]["gas_softening"] * roche) ** 2
-        gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
-        if self.want_xsph:
-            xs, ys = vis["xsph_x"] * xsph[:, 0], vis["xsph_x"] * xsph[:, 1]
-        else:
-            xs = ys = np.zeros_like(x)
+        ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
+                                                                         vgrad, cand, act8)
+        xs, ys = self._xsph_velocity(xsph, x)
         if full:
             p["ax"], p["ay"], p["dsigma"], p["xsph_x"], p["xsph_y"] = ax, ay, dsigma, xs, ys
         else:
