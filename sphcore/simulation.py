@@ -372,19 +372,27 @@ class Simulation:
             head = "failing term: none alone (their sum or the update overflowed)"
         return f"; {head} ({listing})"
 
+    def _body_dt_limit(self):
+        """The free bodies' limit: the shortest orbital period about the star over
+        integrator.body_steps_per_orbit (inf without free bodies; a fixed orbit is exact at any step)."""
+        it = self.cfg["integrator"]
+        b = self.b
+        dt_body = np.inf
+        for k in range(1, 1 + self.n_planets):
+            if not self.feels_gas[k]:
+                continue
+            sep = math.hypot(b["x"][k] - b["x"][0], b["y"][k] - b["y"][0])
+            period = 2 * math.pi * math.sqrt(sep ** 3 / (b["m"][0] + b["m"][k]))
+            dt_body = min(dt_body, period / it["body_steps_per_orbit"])
+        return dt_body
+
     def _timestep(self):
         it = self.cfg["integrator"]
         p = self.p
         dt = particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
                                 it["courant"], it["force"], it["viscous"], self.nu)
         dt_gas = float(dt.min()) if dt.size else np.inf
-        dt_body = np.inf
-        for k in range(1, 1 + self.n_planets):
-            if not self.feels_gas[k]:
-                continue   # a fixed orbit is exact at any step
-            sep = math.hypot(self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0])
-            period = 2 * math.pi * math.sqrt(sep ** 3 / (self.b["m"][0] + self.b["m"][k]))
-            dt_body = min(dt_body, period / it["body_steps_per_orbit"])
+        dt_body = self._body_dt_limit()
         dt = it["safety"] * min(dt_gas, dt_body) if np.isfinite(dt_gas) else dt_body
         floor = units.years_to_code(it["dt_floor"])
         if not dt >= floor:
@@ -460,14 +468,7 @@ class Simulation:
         p = self.p
         dt = it["safety"] * particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
                                                it["courant"], it["force"], it["viscous"], self.nu)
-        dt_body = np.inf
-        for k in range(1, 1 + self.n_planets):
-            if not self.feels_gas[k]:
-                continue   # a fixed orbit is exact at any step
-            sep = math.hypot(self.b["x"][k] - self.b["x"][0], self.b["y"][k] - self.b["y"][0])
-            period = 2 * math.pi * math.sqrt(sep ** 3 / (self.b["m"][0] + self.b["m"][k]))
-            dt_body = min(dt_body, it["safety"] * period / it["body_steps_per_orbit"])
-        return dt, dt_body
+        return dt, it["safety"] * self._body_dt_limit()
 
     def _check_dt_floor(self, dt):
         floor = units.years_to_code(self.cfg["integrator"]["dt_floor"])
