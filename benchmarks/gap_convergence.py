@@ -3,13 +3,15 @@
     python benchmarks/gap_convergence.py [--n 2000 4000 8000 16000] [--ref-n 32000]
                                          [--safeties 1.0 0.5] [--safety-max-n 8000]
                                          [--orbits 20] [--jobs 2] [--ref-budget 900]
+                                         [--individual-n 2000 4000 8000 16000]
 
 Setup of tests/test_gap.py (paper Sect. 4.1.1): disc 3.5-7.5 AU, Sigma ~ r^-3/4, 0.005 Msun,
 open boundaries at 2 and 10 AU, Jupiter on a fixed circular orbit at 5.2 AU accreting without
 growing, 50 neighbours, reference physics (the schema defaults: H/r = 0.05, nu0, bulk
 viscosity, XSPH), global timesteps. Each run goes to 20 orbits of the planet; N = 2000-16000
-at `integrator.safety` 1.0, N <= 8000 also at safety 0.5, and a reference run at N = 32000
-(safety 1.0). If a few probe steps of the reference predict more than --ref-budget seconds for
+at `integrator.safety` 1.0, N <= 8000 also at safety 0.5, the --individual-n runs with
+individual timesteps (`integrator.individual`, safety 1.0), and a reference run at N = 32000
+(global, safety 1.0). If a few probe steps of the reference predict more than --ref-budget seconds for
 the 20 orbits, the reference is dropped and the largest N of the series (16000) serves as
 reference instead.
 
@@ -42,7 +44,7 @@ import _util  # noqa: E402
 R_IN, R_OUT, A_PLANET, BINS = 3.5, 7.5, 5.2, 32
 
 
-def gap_config(n, safety, orbits):
+def gap_config(n, safety, orbits, individual=False):
     from sphcore.config import validate
     return validate({
         "name": "gap_convergence",
@@ -50,7 +52,7 @@ def gap_config(n, safety, orbits):
                  "boundary_in": 2.0, "boundary_out": 10.0},
         "sph": {"n_neighbours": 50},
         "planets": [{"mass": 1.0, "a": A_PLANET, "orbit": "fixed", "accretion": "fixed"}],
-        "integrator": {"safety": safety},
+        "integrator": {"safety": safety, "individual": bool(individual)},
         "output": {"t_ref_radius": A_PLANET, "profile_every": orbits, "profile_bins": BINS,
                    "profile_r_min": R_IN, "profile_r_max": R_OUT, "checkpoint_every": 1e9,
                    "progress_every": 1e9, "record_every": 1e9},
@@ -65,13 +67,13 @@ def _warm():
     sim._outputs_due()
 
 
-def worker_run(n, safety, orbits):
+def worker_run(n, safety, orbits, individual=False):
     import numpy as np
     from sphcore.simulation import Simulation
     _warm()
     load0 = _util.load_average()
     w0, c0 = time.perf_counter(), time.process_time()
-    sim = Simulation.from_config(gap_config(n, safety, orbits), log=lambda m: None)
+    sim = Simulation.from_config(gap_config(n, safety, orbits, individual), log=lambda m: None)
     sim._outputs_due()                        # profile at t = 0
     t_end = orbits * sim.time_unit
     while sim.t < t_end:
@@ -87,7 +89,8 @@ def worker_run(n, safety, orbits):
     # (N <~ 8000): Sigma_0 at the planet's bin from log-linear interpolation between the filled bins
     ok0 = np.isfinite(s0)
     sig0_k = float(s0[k]) if ok0[k] else float(np.exp(np.interp(rc[k], rc[ok0], np.log(s0[ok0]))))
-    return {"n": n, "safety": safety, "wall_s": wall, "cpu_s": cpu, "steps": sim.step_count,
+    return {"n": n, "safety": safety, "integrator": "individual" if individual else "global",
+            "updates": sim.updates, "wall_s": wall, "cpu_s": cpu, "steps": sim.step_count,
             "t_orbits": prof["time"][-1] / sim.time_unit, "n_final": int(sim.p["x"].size),
             "gap_depth": float(s1[k] / sig0_k),
             "empty_bins": int(np.sum(~np.isfinite(s1))), "empty_bins_t0": int(np.sum(~ok0)), "gap_bin_r": float(0.5 * (sim.r_edges[k] + sim.r_edges[k + 1])),
@@ -125,9 +128,12 @@ def main():
     ap.add_argument("--ref-budget", type=float, default=900.0,
                     help="drop the reference run if it is predicted to take longer [s]")
     ap.add_argument("--probe-steps", type=int, default=10)
+    ap.add_argument("--individual-n", type=int, nargs="*", default=[2000, 4000, 8000, 16000],
+                    help="N of the runs with individual timesteps (safety 1.0); none: omit them")
+    ap.add_argument("--individual", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker == "run":
-        _util.emit(worker_run(a.n[0], a.safety, a.orbits))
+        _util.emit(worker_run(a.n[0], a.safety, a.orbits, a.individual))
         return
     if a.worker == "probe":
         _util.emit(worker_probe(a.n[0], a.safety, a.orbits, a.probe_steps))
@@ -142,19 +148,21 @@ def main():
         if pr["predicted_s"] > a.ref_budget:
             print(f"reference N {ref_n} dropped (> {a.ref_budget:.0f} s); reference = N {max(a.n)}", flush=True)
             ref_n = None
-    jobs = [(n, 1.0) for n in a.n]
-    jobs += [(n, s) for s in a.safeties if s != 1.0 for n in a.n if n <= a.safety_max_n]
+    jobs = [(n, 1.0, False) for n in a.n]
+    jobs += [(n, s, False) for s in a.safeties if s != 1.0 for n in a.n if n <= a.safety_max_n]
+    jobs += [(n, 1.0, True) for n in a.individual_n]
     if ref_n:
-        jobs.append((ref_n, 1.0))
+        jobs.append((ref_n, 1.0, False))
     else:
         ref_n = max(a.n)
     # longest first: two slots stay busy to the end
     jobs.sort(key=lambda j: -j[0] ** 1.3 / j[1])
 
     def one(job):
-        n, s = job
+        n, s, individual = job
         return _util.run_worker("gap_convergence.py", ["run", "--n", str(n), "--safety", str(s),
-                                                       "--orbits", str(a.orbits)], 1)
+                                                       "--orbits", str(a.orbits)]
+                                + (["--individual"] if individual else []), 1)
 
     rows = []
     t0 = time.perf_counter()
@@ -165,11 +173,11 @@ def main():
             rows.append(r)
             _util.write_csv("gap_convergence_partial.csv",
                             [{k: v for k, v in x.items() if not k.startswith("sigma")} for x in rows])
-            print(f"N {r['n']} safety {r['safety']}: {r['steps']} steps, {r['wall_s']:.1f} s wall, "
+            print(f"N {r['n']} safety {r['safety']} {r['integrator']}: {r['steps']} steps, {r['wall_s']:.1f} s wall, "
                   f"{r['cpu_s']:.1f} s CPU, gap depth {r['gap_depth']:.3f} (load {r['load_start']:.2f}-"
                   f"{r['load']:.2f}; {time.perf_counter() - t0:.0f} s elapsed)", flush=True)
 
-    ref = next(r for r in rows if r["n"] == ref_n and r["safety"] == 1.0)
+    ref = next(r for r in rows if r["n"] == ref_n and r["safety"] == 1.0 and r["integrator"] == "global")
     s_ref = np.asarray(ref["sigma_sph"])
     for r in rows:
         r["reference_n"] = ref_n
@@ -177,17 +185,19 @@ def main():
         ok = np.isfinite(s_n) & np.isfinite(s_ref)          # bins filled in both (all, once mixed)
         r["l1"] = float(np.sum(np.abs(s_n[ok] - s_ref[ok])) / np.sum(s_ref[ok]))
         r["l1_bins"] = int(ok.sum())
-    rows.sort(key=lambda r: (-r["safety"], r["n"]))
+    rows.sort(key=lambda r: (r["integrator"], -r["safety"], r["n"]))
+    series = [("global", s) for s in a.safeties] + ([("individual", 1.0)] if a.individual_n else [])
     orders = {}
-    for s in a.safeties:
-        sel = [r for r in rows if r["safety"] == s and r is not ref]
+    for integ, s in series:
+        sel = [r for r in rows if r["safety"] == s and r["integrator"] == integ and r is not ref]
         if len(sel) >= 2:
             p = float(np.polyfit(0.5 * np.log([r["n"] for r in sel]), -np.log([r["l1"] for r in sel]), 1)[0])
-            orders[s] = p
+            orders[(integ, s)] = p
             for r in sel:
                 r["order_in_dx"] = p
-            print(f"safety {s}: L1 ~ dx^{p:.2f} (N = {', '.join(str(r['n']) for r in sel)}; reference N {ref_n})")
-    keys = ["n", "safety", "wall_s", "cpu_s", "steps", "l1", "gap_depth", "load", "load_start",
+            print(f"{integ}, safety {s}: L1 ~ dx^{p:.2f} (N = {', '.join(str(r['n']) for r in sel)}; "
+                  f"reference N {ref_n})")
+    keys = ["n", "integrator", "safety", "updates", "wall_s", "cpu_s", "steps", "l1", "gap_depth", "load", "load_start",
             "order_in_dx", "reference_n", "l1_bins", "empty_bins", "empty_bins_t0", "t_orbits", "n_final", "gap_bin_r"]
     flat = [{k: r.get(k, "") for k in keys} for r in rows]
     for r, fr in zip(rows, flat):
@@ -195,21 +205,23 @@ def main():
             fr[f"sigma_sph_{i:02d}"] = v
     _util.write_csv("gap_convergence.csv", flat)
     (_util.OUT / "gap_convergence_partial.csv").unlink(missing_ok=True)
-    _util.print_table(rows, ["n", "safety", "steps", "wall_s", "cpu_s", "l1", "gap_depth", "load"])
-    _plot(rows, ref, a.safeties, orders)
+    _util.print_table(rows, ["n", "integrator", "safety", "steps", "updates", "wall_s", "cpu_s", "l1", "gap_depth",
+                             "load"])
+    _plot(rows, ref, series, orders)
 
 
-def _plot(rows, ref, safeties, orders):
+def _plot(rows, ref, series, orders):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
-    for s, mk in zip(safeties, "os^v"):
-        sel = [r for r in rows if r["safety"] == s and r is not ref]
+    for (integ, s), mk in zip(series, "os^v"):
+        sel = [r for r in rows if r["safety"] == s and r["integrator"] == integ and r is not ref]
         if not sel:
             continue
-        lab = f"safety {s}" + (f", L1 ~ dx^{orders[s]:.2f}" if s in orders else "")
-        ax.plot([r["wall_s"] for r in sel], [r["l1"] for r in sel], marker=mk, label=lab)
+        lab = f"{integ} dt, safety {s}" + (f", L1 ~ dx^{orders[(integ, s)]:.2f}" if (integ, s) in orders else "")
+        ax.plot([r["wall_s"] for r in sel], [r["l1"] for r in sel], marker=mk, ls="--" if integ == "individual" else "-",
+                label=lab)
         for r in sel:
             ax.annotate(f"{r['n']}", (r["wall_s"], r["l1"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.axvline(ref["wall_s"], color="k", lw=0.8, ls=":", label=f"reference N = {ref['n']} ({ref['wall_s']:.0f} s)")
