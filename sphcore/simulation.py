@@ -205,6 +205,18 @@ class Simulation:
             self.p[key] = self.p[key][order]
         return order
 
+    def _reorder_with(self, vx, vy, sigma):
+        """`_reorder` the particle arrays and (vx, vy, sigma), which are not (yet) in p; returns those."""
+        p = self.p
+        p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
+        self._reorder()
+        return p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
+
+    def _smoothing_length(self, m, sigma):
+        """h with sph.n_neighbours inside 2h, pi (2h)^2 Sigma = N_nb m, capped at sph.h_max."""
+        sph = self.cfg["sph"]
+        return np.minimum(np.sqrt(sph["n_neighbours"] * m / (4.0 * math.pi * sigma)), sph["h_max"])
+
     def _evaluate(self, vx, vy, sigma):
         """All time derivatives at the current positions with velocities (vx, vy), densities sigma.
 
@@ -212,19 +224,15 @@ class Simulation:
         the Hilbert curve first (vx, vy, sigma are reordered with them and returned).
         """
         p = self.p
-        p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
-        self._reorder()
-        vx, vy, sigma = p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
+        vx, vy, sigma = self._reorder_with(vx, vy, sigma)
         x, y, m = p["x"], p["y"], p["m"]
-        nnb = self.cfg["sph"]["n_neighbours"]
-        h_max = self.cfg["sph"]["h_max"]
-        h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+        h = self._smoothing_length(m, sigma)
         # leaf-buffered passes (leafpass.py): no neighbour list, pairs inside the support of h
         if self.summation:
             cand = leaf_candidates(x, y, h, SLACK)
             sigma = leaf_density(x, y, m, h, *cand)
             h_old = h
-            h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+            h = self._smoothing_length(m, sigma)
             cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
             p["sigma"] = sigma
         else:
@@ -639,14 +647,10 @@ class Simulation:
             return vx, vy, active
         full = bool(active.all())
         if full:
-            p["_vx"], p["_vy"], p["_sig"] = vx, vy, sigma
-            self._reorder()
-            vx, vy, sigma = p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
+            vx, vy, sigma = self._reorder_with(vx, vy, sigma)
         act8 = active.view(np.uint8)
         x, y, m = p["x"], p["y"], p["m"]
-        nnb = self.cfg["sph"]["n_neighbours"]
-        h_max = self.cfg["sph"]["h_max"]
-        h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+        h = self._smoothing_length(m, sigma)
         if self.summation:
             cand = leaf_candidates(x, y, h, SLACK)
             # Sigma of the neighbours of active particles, with a margin for the growth of h
@@ -654,7 +658,7 @@ class Simulation:
             sig_new = leaf_density(x, y, m, h, *cand, need)
             sigma = sig_new if full else np.where(need.view(np.bool_), sig_new, sigma)
             h_old = h
-            h = np.minimum(np.sqrt(nnb * m / (4.0 * math.pi * sigma)), h_max)
+            h = self._smoothing_length(m, sigma)
             cand_walk = cand[0]
             cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
             if not full and cand[0] is not cand_walk:   # h grew by more than SLACK: new walk
