@@ -22,16 +22,22 @@ OUT = ROOT / "results" / "benchmarks"
 PY = sys.executable
 
 
-def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None = None, timeout=None) -> dict:
-    """Run `script --worker args` with `threads` numba threads; returns its JSON result."""
+def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None = None, timeout=None,
+               stream_stderr: bool = False) -> dict:
+    """Run `script --worker args` with `threads` numba threads; returns its JSON result.
+
+    With `stream_stderr` the worker's stderr (its progress lines) goes to this process's stderr
+    as it is written instead of being kept for the error message."""
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["NUMBA_CACHE_DIR"] = cache_dir or str(ROOT / ".numba_cache")
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     cmd = [PY, str(ROOT / "benchmarks" / script), "--worker", *args]
-    res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    res = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=None if stream_stderr else subprocess.PIPE,
+                         text=True, timeout=timeout, cwd=ROOT)
     if res.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{res.stderr[-3000:]}")
+        tail = "(its stderr is above)" if stream_stderr else res.stderr[-3000:]
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{tail}")
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 

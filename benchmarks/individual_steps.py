@@ -2,7 +2,7 @@
 
     python benchmarks/individual_steps.py [--n 10000] [--orbits 20] [--max-levels 8]
                                           [--control-safety 0.8 0.5] [--individual-safety 0.5]
-                                          [--bins 45] [--tag ""]
+                                          [--bins 45] [--tag ""] [--progress-every 0.5]
 
 Setup: params/reference.yaml (disc 1-10 AU, 0.01 Msun, Sigma ~ r^-3/4, H/r = 0.05, nu0,
 bulk viscosity, XSPH, 100 neighbours, Jupiter on a fixed circular orbit at 5.2 AU accreting
@@ -92,6 +92,7 @@ def worker(a):
     cpu = dict.fromkeys(sims, 0.0)
     load0 = _util.load_average()
     t_end = a.orbits * sims["global"].time_unit
+    t_report, w_start = 0.0, time.perf_counter()
     while True:
         behind = [k for k, s in sims.items() if s.t < t_end]
         if not behind:
@@ -105,6 +106,14 @@ def worker(a):
         s._outputs_due()
         if k == "individual" and s.t < t_end:
             potential(s)
+        t_min = min(s.t for s in sims.values()) / sims["global"].time_unit
+        if t_min >= t_report + a.progress_every:   # progress line: the slowest run's time
+            t_report = t_min
+            elapsed = time.perf_counter() - w_start
+            eta = elapsed * (a.orbits - t_min) / t_min
+            print(f"[individual_steps n={a.n}] {t_min:.2f}/{a.orbits:g} orbits, "
+                  + ", ".join(f"{k} {w:.0f} s" for k, w in wall.items())
+                  + f", elapsed {elapsed / 60:.1f} min, ETA {eta / 60:.1f} min", file=sys.stderr, flush=True)
     prof = {k: np.asarray(s.profiles["sigma_sph"][-1]) for k, s in sims.items()}
     controls = [k for k in sims if k.startswith("control_")]
     finest = min(controls, key=lambda k: sims[k].cfg["integrator"]["safety"]) if controls else None
@@ -160,14 +169,15 @@ def main():
                     help="a second individual run at this integrator.safety; 0: none")
     ap.add_argument("--bins", type=int, default=45)
     ap.add_argument("--tag", default="", help="suffix of the CSV names (individual_steps<tag>.csv)")
+    ap.add_argument("--progress-every", type=float, default=0.5, help="orbits between progress lines on stderr")
     a = ap.parse_args()
     if a.worker:
         _util.emit(worker(a))
         return
     args = ["--n", str(a.n), "--orbits", str(a.orbits), "--max-levels", str(a.max_levels),
             "--control-safety", *map(str, a.control_safety), "--individual-safety", str(a.individual_safety),
-            "--bins", str(a.bins)]
-    out = _util.run_worker("individual_steps.py", args, threads=1)
+            "--bins", str(a.bins), "--progress-every", str(a.progress_every)]
+    out = _util.run_worker("individual_steps.py", args, threads=1, stream_stderr=True)
     rows = out["rows"]
     _util.write_csv(f"individual_steps{a.tag}.csv", rows)
     _util.write_csv(f"individual_steps{a.tag}_profiles.csv", out["profiles"])
