@@ -74,7 +74,7 @@ def worker(n, repeat):
         t = _util.Timer()
         for _ in range(repeat):
             if variant == "leaf":
-                cand = t.time("tree", leafpass.leaf_candidates, x, y, h)
+                cand = t.time("tree", lambda *a: leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(*a)), x, y, h)
                 sig = t.time("density", leafpass.leaf_density, x, y, m, h, *cand)[own]
                 ds, div, vg, _, nnb = t.time("gradient", leafpass.leaf_gradient, x, y, vx, vy, m, sig, h, *cand,
                                              True, False)

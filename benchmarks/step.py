@@ -21,7 +21,7 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
-PASSES = ("hilbert_order", "leaf_candidates", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force",
+PASSES = ("hilbert_order", "leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force",
           "gas_accel_from_bodies", "particle_timesteps")
 LIST_PASSES = ("neighbour_list", "density_sum", "gradient_pass", "shear_tensor", "force_pass")
 
@@ -184,7 +184,8 @@ def main():
             for kind in ("wall", "cpu"):
                 step = r[f"{kind}_ms_step"]
                 hydro_new = sum(r.get(f"{kind}_ms_{k}", 0.0) for k in
-                                ("leaf_candidates", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force"))
+                                ("leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor",
+                                 "leaf_force"))
                 hydro_old = sum(r[f"list_{kind}_ms_{k}"] for k in LIST_PASSES)
                 r[f"{kind}_ms_step_before"] = step - hydro_new + hydro_old   # same step with the list passes
                 r[f"{kind}_particle_steps_per_s"] = r["n"] / (1e-3 * step)

@@ -6,12 +6,16 @@ Same equations as `hydro.py` (PHYSICS.md; the docstrings of `hydro.gradient_pass
   - the particles are sorted along the Hilbert curve (`neighbours.hilbert_order`) and grouped
     into tree leaves of LEAF consecutive particles (`build_tree`); one tree walk per leaf gives the leaves
     that can hold a neighbour of any of its particles (box distance < hmax_L + hmax_K);
-  - for each leaf, the candidates' fields are copied into small contiguous buffers, and every
-    particle i of the leaf sums over the whole buffer with a branch-free M4 kernel,
+  - each particle is tested once against each candidate leaf K of its leaf (box distance
+    < h_i + hmax_K) by `leaf_masks`, which keeps the answers as one byte per particle and
+    candidate leaf; the passes that use the same h share them (`leaf_neighbours`), so the
+    gradient and force passes test nothing (7 % of a reference-disc step, bitwise the same sums);
+  - every particle i sums over the particles of its flagged leaves, where flagged leaves that
+    follow each other in memory form one contiguous run, with a branch-free M4 kernel,
         w(q) = 1/4 (2 - q)_+^3 - (1 - q)_+^3,   dw/dq = 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2,
     which is exactly zero for q >= 2: pairs outside the support (and i itself, where r = 0
     makes grad W = 0) add nothing, so no distance test or list is needed and the loop
-    vectorises (SIMD over candidates);
+    vectorises (SIMD over the run, contiguous loads);
   - the neighbour set is therefore {j : r_ij < h_i + h_j} with the h used in the kernel
     (the list-based passes truncate the kernel at the support of the h the list was built
     with, which differs when summation density updates h).
@@ -88,17 +92,56 @@ def reuse_candidates(cand, x, y, h_old, h_new, slack):
     return leaf_candidates(x, y, h_new)
 
 
-@njit(inline="always", cache=True)
-def _near(xi, yi, reach, box, k):
-    """Can node k hold a particle within reach + hmax_k of (xi, yi)?"""
-    dx = max(box[k, 0] - xi, 0.0, xi - box[k, 1])
-    dy = max(box[k, 2] - yi, 0.0, yi - box[k, 3])
-    r = reach + box[k, 4]
-    return dx * dx + dy * dy < r * r
+@njit(parallel=True, cache=True)
+def leaf_masks(x, y, h, cstart, cleaf, box, p2, active=None):
+    """Which candidate leaves each particle reaches: flags[LEAF cstart[L] + (i - LEAF L) n_L + k]
+    = 1 when candidate k of i's leaf L (n_L candidates), leaf K = cleaf[cstart[L] + k], lies within
+    h_i + hmax_K of particle i (box distance, exact boxes and h), else 0. The test is made
+    once per particle and candidate leaf (vectorised over the leaf's candidates, whose boxes are
+    copied together first) and shared by the passes that use the same h (`leaf_neighbours`);
+    rows with active[i] == 0 stay 0. Size: LEAF bytes per candidate entry."""
+    n = x.size
+    n_leaf = cstart.size - 1
+    max_c = 1
+    for leaf in range(n_leaf):
+        max_c = max(max_c, cstart[leaf + 1] - cstart[leaf])
+    flags = np.zeros(LEAF * cstart[n_leaf], dtype=np.uint8)
+    n_chunk = (n_leaf + 63) // 64
+    for chunk in prange(n_chunk):
+        cbox = np.empty((5, max_c))   # the candidates' boxes, one row per box field
+        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+            c0 = cstart[leaf]
+            n_c = cstart[leaf + 1] - c0
+            for k in range(n_c):
+                node = p2 + cleaf[c0 + k]
+                for f in range(5):
+                    cbox[f, k] = box[node, f]
+            for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+                if active is not None and active[i] == 0:
+                    continue
+                xi = x[i]
+                yi = y[i]
+                hi = h[i]
+                row = LEAF * c0 + (i - leaf * LEAF) * n_c
+                for k in range(n_c):
+                    dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
+                    dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
+                    r = hi + cbox[4, k]
+                    flags[row + k] = 1 if dx * dx + dy * dy < r * r else 0
+    return flags
+
+
+def leaf_neighbours(x, y, h, cand, active=None):
+    """(cstart, cleaf, flags): the arguments of the passes for smoothing lengths h, from the
+    candidates `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
+    `reuse_candidates`); active: only those rows (uint8), as in the passes."""
+    cstart, cleaf, box, p2 = cand
+    rows = () if active is None else (active,)
+    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, *rows)
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, cstart, cleaf, box, p2, active=None):
+def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate)."""
     n = x.size
@@ -115,12 +158,14 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2, active=None):
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
+            c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
-            for c in range(cstart[leaf], c_end + 1):
+            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
+            for c in range(c0, c_end + 1):
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if not _near(xi, yi, hi, box, p2 + other):
+                    if flags[row + c] == 0:
                         continue
                     if other * LEAF == run1 and run1 > run0:
                         run1 = min(n, run1 + LEAF)
@@ -144,7 +189,7 @@ def leaf_density(x, y, m, h, cstart, cleaf, box, p2, active=None):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradient, want_xsph, active=None):
+def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     The quantities of `hydro.gradient_pass` (without its density sum): dsigma, div,
@@ -179,12 +224,14 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
+            c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
-            for c in range(cstart[leaf], c_end + 1):
+            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
+            for c in range(c0, c_end + 1):
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if not _near(xi, yi, hi, box, p2 + other):
+                    if flags[row + c] == 0:
                         continue
                     if other * LEAF == run1 and run1 > run0:
                         run1 = min(n, run1 + LEAF)
@@ -240,7 +287,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, box, p2, want_gradie
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, box, p2,
+def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags,
                want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta, active=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`."""
@@ -283,12 +330,14 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
+            c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
-            for c in range(cstart[leaf], c_end + 1):
+            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
+            for c in range(c0, c_end + 1):
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if not _near(xi, yi, hi, box, p2 + other):
+                    if flags[row + c] == 0:
                         continue
                     if other * LEAF == run1 and run1 > run0:
                         run1 = min(n, run1 + LEAF)

@@ -35,7 +35,8 @@ import xarray as xr
 from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
-from .leafpass import SLACK, leaf_candidates, leaf_density, leaf_force, leaf_gradient, reuse_candidates
+from .leafpass import (SLACK, leaf_candidates, leaf_density, leaf_force, leaf_gradient, leaf_neighbours,
+                       reuse_candidates)
 from .neighbours import LEAF, hilbert_order
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
                        particle_timesteps, rungs_for)
@@ -230,7 +231,7 @@ class Simulation:
         # leaf-buffered passes (leafpass.py): no neighbour list, pairs inside the support of h
         if self.summation:
             cand = leaf_candidates(x, y, h, SLACK)
-            sigma = leaf_density(x, y, m, h, *cand)
+            sigma = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand))
             h_old = h
             h = self._smoothing_length(m, sigma)
             cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
@@ -238,20 +239,21 @@ class Simulation:
         else:
             cand = leaf_candidates(x, y, h)
         p["h"] = h
-        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
+        nb = leaf_neighbours(x, y, h, cand)   # one particle-leaf test for both passes with this h
+        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
                                                        self.want_shear, self.want_xsph)
         ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
-                                                                         vgrad, cand)
+                                                                         vgrad, nb)
         p["ax"], p["ay"], p["dsigma"] = ax, ay, dsigma
         p["xsph_x"], p["xsph_y"] = self._xsph_velocity(xsph, x)
         self._body_accel(x, y, m, roche)
         self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
         # the pass inputs, kept (no copies) so that a failure can name the term (_term_report)
-        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
+        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph)
         self._check_finite()
         return vx, vy, sigma
 
-    def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, cand, active=None):
+    def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, nb, active=None):
         """Locally isothermal cs and p = cs^2 Sigma, the shear stress, and the gas accelerations:
         hydrodynamic (`leaf_force`, on the `active` rows only if given) plus the bodies' pull.
         Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body)."""
@@ -264,7 +266,7 @@ class Simulation:
         tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
         vis = self.cfg["viscosity"]
         rows = () if active is None else (active,)
-        ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *cand,
+        ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb,
                                   self.want_shear, self.want_bulk, vis["bulk_f"],
                                   self.want_mg, vis["mg_alpha"], vis["mg_beta"], *rows)
         roche = self.roche_radii()
@@ -334,12 +336,12 @@ class Simulation:
         """Acceleration (ax, ay) of particle i (current order) from each term alone, at the last
         evaluation: pressure, shear, bulk, MG and gravity each re-evaluated by itself (only on a
         failure; costs one force pass per term). Also the gradient-pass values of i."""
-        x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph = self._terms_input
+        x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph = self._terms_input
         vis = self.cfg["viscosity"]
         none = np.zeros_like(pressure)
 
         def alone(pres, shear, bulk, mg):
-            ax, ay, _ = leaf_force(x, y, vx, vy, m, sigma, h, pres, div, tau, cs, *cand, shear, bulk,
+            ax, ay, _ = leaf_force(x, y, vx, vy, m, sigma, h, pres, div, tau, cs, *nb, shear, bulk,
                                    vis["bulk_f"], mg, vis["mg_alpha"], vis["mg_beta"])
             return float(ax[i]), float(ay[i])
 
@@ -655,7 +657,7 @@ class Simulation:
             cand = leaf_candidates(x, y, h, SLACK)
             # Sigma of the neighbours of active particles, with a margin for the growth of h
             need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0 + SLACK)
-            sig_new = leaf_density(x, y, m, h, *cand, need)
+            sig_new = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand, need), need)
             sigma = sig_new if full else np.where(need.view(np.bool_), sig_new, sigma)
             h_old = h
             h = self._smoothing_length(m, sigma)
@@ -668,13 +670,14 @@ class Simulation:
             cand = leaf_candidates(x, y, h)
             need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
         p["h"] = h
-        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *cand,
+        nb = leaf_neighbours(x, y, h, cand, need)   # rows need: those of both passes
+        dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
                                                        self.want_shear, self.want_xsph, need)
         if not full:   # rows outside the support still enter the branch-free force sums (times 0)
             div = np.where(need.view(np.bool_), div, 0.0)
         self.gradient_rows += int(np.count_nonzero(need))
         ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
-                                                                         vgrad, cand, act8)
+                                                                         vgrad, nb, act8)
         xs, ys = self._xsph_velocity(xsph, x)
         if full:
             p["ax"], p["ay"], p["dsigma"], p["xsph_x"], p["xsph_y"] = ax, ay, dsigma, xs, ys
@@ -683,7 +686,7 @@ class Simulation:
                 p[key] = np.where(active, new, p[key])
         self._body_accel(x, y, m, roche)
         self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
-        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cand, eps2, xsph)
+        self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph)
         self._check_finite_block(active)
         return vx, vy, active
 

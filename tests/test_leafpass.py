@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sphcore import hydro, leafpass
-from sphcore.neighbours import hilbert_order, morton_order, neighbour_list
+from sphcore.neighbours import LEAF, hilbert_order, morton_order, neighbour_list
 
 
 def _particles(n=3000, seed=3):
@@ -27,12 +27,12 @@ def _particles(n=3000, seed=3):
 
 
 def _all_leaf(x, y, vx, vy, m, h, mg):
-    cand = leafpass.leaf_candidates(x, y, h)
-    sigma = leafpass.leaf_density(x, y, m, h, *cand)
-    ds, div, vgrad, xsph, n_nb = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h, *cand, True, True)
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sigma = leafpass.leaf_density(x, y, m, h, *nb)
+    ds, div, vgrad, xsph, n_nb = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
     tau = hydro.shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *cand,
+    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb,
                                        True, True, 0.5, mg, 0.3, 1.0)
     return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
 
@@ -93,8 +93,42 @@ def test_reused_candidates_give_bitwise_the_same_sums():
     exact = leafpass.leaf_candidates(x, y, h_new)
     reused = leafpass.reuse_candidates(leafpass.leaf_candidates(x, y, h, 0.05), x, y, h, h_new, 0.05)
     assert reused[1].size > exact[1].size       # a superset of candidate leaves ...
+    exact = leafpass.leaf_neighbours(x, y, h_new, exact)
+    reused = leafpass.leaf_neighbours(x, y, h_new, reused)
     sigma = leafpass.leaf_density(x, y, m, h_new, *exact)
     a = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *exact, True, True)
     b = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *reused, True, True)
     for u, v in zip(a, b):                      # ... but the same pairs in the same order
         assert np.array_equal(u, v)
+
+
+def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
+    """Every pair inside the support (r_ij < h_i + h_j) lies in a candidate leaf flagged for i,
+    and flags built for some rows only equal the full ones there (0 elsewhere)."""
+    x, y, vx, vy, m, h = _particles(n=3000, seed=11)
+    cand = leafpass.leaf_candidates(x, y, h)
+    cstart, cleaf, flags = leafpass.leaf_neighbours(x, y, h, cand)
+    n = x.size
+    reached = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        leaf = i // LEAF
+        n_c = cstart[leaf + 1] - cstart[leaf]
+        row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
+        for k in np.flatnonzero(flags[row:row + n_c]):
+            other = cleaf[cstart[leaf] + k]
+            reached[i, other * LEAF:(other + 1) * LEAF] = True
+    inside = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :]) < h[:, None] + h[None, :]
+    assert inside.sum() > 10 * n                 # not a vacuous test: ~23 neighbours each
+    assert not (inside & ~reached).any()
+    # the flags select: fewer pairs than all candidate leaves of the particle's leaf hold
+    candidates = sum(np.minimum(n, (cleaf[cstart[i // LEAF]:cstart[i // LEAF + 1]] + 1) * LEAF).sum()
+                     - (cleaf[cstart[i // LEAF]:cstart[i // LEAF + 1]] * LEAF).sum() for i in range(n))
+    assert reached.sum() < 0.6 * candidates      # measured 0.45 on this set (seed 11)
+    active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
+    part = leafpass.leaf_neighbours(x, y, h, cand, active)[2]
+    for i in range(n):
+        leaf = i // LEAF
+        n_c = cstart[leaf + 1] - cstart[leaf]
+        row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
+        want = flags[row:row + n_c] if active[i] else np.zeros(n_c, dtype=np.uint8)
+        assert np.array_equal(part[row:row + n_c], want)
