@@ -41,6 +41,7 @@ test-slurm: $(STAMP)
 bench: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/step.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/box.py
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/allocation.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/run_time_vs_error.py
 
 # Stability stress tests (issue 5): results/stress/*.csv and summary.md; tables in docs/STABILITY.md

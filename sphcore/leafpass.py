@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D
-from .neighbours import LEAF, _leaf_candidates, build_tree
+from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
@@ -63,8 +63,9 @@ def leaf_candidates(x, y, h, slack=0.0):
     keep = np.empty((n_leaf, KEEP), dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
+        stack = np.empty(MAX_DEPTH, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
-            c = _leaf_candidates(leaf, walk, p2, buf, True)
+            c = _leaf_candidates(leaf, walk, p2, buf, stack, True)
             cstart[leaf + 1] = c
             if c <= KEEP:
                 keep[leaf, :c] = buf[:c]
@@ -73,10 +74,11 @@ def leaf_candidates(x, y, h, slack=0.0):
     cleaf = np.empty(cstart[n_leaf], dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
+        stack = np.empty(MAX_DEPTH, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
             c = cstart[leaf + 1] - cstart[leaf]
             if c > KEEP:
-                _leaf_candidates(leaf, walk, p2, buf, True)
+                _leaf_candidates(leaf, walk, p2, buf, stack, True)
                 cleaf[cstart[leaf]:cstart[leaf] + c] = buf[:c]
             else:
                 cleaf[cstart[leaf]:cstart[leaf] + c] = keep[leaf, :c]

@@ -136,14 +136,14 @@ def build_tree(x, y, h):
 
 
 @njit(cache=True)
-def _leaf_candidates(leaf, box, p2, out, ascending=False):
+def _leaf_candidates(leaf, box, p2, out, stack, ascending=False):
     """Leaves that may hold a neighbour of some particle of `leaf`; returns their count.
 
     A leaf L can interact with leaf K when the boxes lie closer than hmax_L + hmax_K.
-    With `ascending` the left child is visited first, so the leaves come out in ascending order."""
+    With `ascending` the left child is visited first, so the leaves come out in ascending order.
+    stack: the caller's int64 scratch of MAX_DEPTH entries (one per thread's chunk of leaves)."""
     k_leaf = p2 + leaf
     reach_l = box[k_leaf, 4]
-    stack = np.empty(MAX_DEPTH, dtype=np.int64)
     stack[0] = 1
     top = 1
     count = 0
@@ -208,13 +208,15 @@ def neighbour_list(x, y, h):
     n_chunk = (n_leaf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)        # one scratch buffer per chunk of leaves
+        stack = np.empty(MAX_DEPTH, dtype=np.int64)
         for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
-            n_cand[leaf] = _leaf_candidates(leaf, box, p2, buf)
+            n_cand[leaf] = _leaf_candidates(leaf, box, p2, buf, stack)
     cand = np.empty((n_leaf, n_cand.max()), dtype=np.int64)
     for chunk in prange(n_chunk):
         buf = np.empty(p2, dtype=np.int64)
+        stack = np.empty(MAX_DEPTH, dtype=np.int64)
         for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
-            c = _leaf_candidates(leaf, box, p2, buf)
+            c = _leaf_candidates(leaf, box, p2, buf, stack)
             cand[leaf, :c] = buf[:c]
     for leaf in prange(n_leaf):
         _leaf_pairs(leaf, cand[leaf], n_cand[leaf], x, y, h, start, dummy, False)
