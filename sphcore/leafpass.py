@@ -42,13 +42,15 @@ TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r
 
 
 @njit(parallel=True, cache=True)
-def leaf_candidates(x, y, h, slack=0.0):
+def leaf_candidates(x, y, h, slack=0.0, leaves=None):
     """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
     tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
 
     With slack > 0 the walk uses (1 + slack) h, so the same candidates serve any h' <= (1 + slack) h
     (`reuse_candidates`); the per-particle test in the passes uses the exact boxes, so the pairs
-    and the order of the sums are the same as with an exact walk."""
+    and the order of the sums are the same as with an exact walk. With `leaves` (uint8 per leaf)
+    only the leaves with leaves[L] != 0 are walked (the others get no candidates): their lists
+    are those of the full walk (individual timesteps, `walked_leaves`)."""
     n = x.size
     box, p2 = build_tree(x, y, h)
     walk = box
@@ -65,6 +67,8 @@ def leaf_candidates(x, y, h, slack=0.0):
         buf = np.empty(p2, dtype=np.int64)
         stack = np.empty(MAX_DEPTH, dtype=np.int64)
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+            if leaves is not None and leaves[leaf] == 0:
+                continue   # cstart[leaf + 1] stays 0: no candidates
             c = _leaf_candidates(leaf, walk, p2, buf, stack, True)
             cstart[leaf + 1] = c
             if c <= KEEP:
@@ -83,6 +87,32 @@ def leaf_candidates(x, y, h, slack=0.0):
             else:
                 cleaf[cstart[leaf]:cstart[leaf] + c] = keep[leaf, :c]
     return cstart, cleaf, box, p2
+
+
+@njit(cache=True)
+def walked_leaves(active, cstart, cleaf, leaf_size):
+    """uint8 per leaf: the leaves that are candidates of a leaf holding an active particle (from
+    a walk of those leaves, `leaf_candidates(..., leaves=)`): every particle that an active
+    particle's sums can reach lies in one of them, so a second walk of these leaves gives the
+    candidates of every row the passes evaluate for the active particles."""
+    n = active.size
+    n_leaf = cstart.size - 1
+    out = np.zeros(n_leaf, dtype=np.uint8)
+    for leaf in range(n_leaf):
+        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+            if active[i]:
+                for c in range(cstart[leaf], cstart[leaf + 1]):
+                    out[cleaf[c]] = 1
+                break
+    return out
+
+
+def active_leaves(active, leaf_size):
+    """uint8 per leaf: does the leaf hold an active particle?"""
+    n_leaf = max(1, (active.size + leaf_size - 1) // leaf_size)
+    pad = np.zeros(n_leaf * leaf_size, dtype=np.uint8)
+    pad[:active.size] = active
+    return pad.reshape(n_leaf, leaf_size).max(axis=1)
 
 
 def reuse_candidates(cand, x, y, h_old, h_new, slack):

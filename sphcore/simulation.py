@@ -35,8 +35,8 @@ import xarray as xr
 from . import analytic, config as config_mod, diagnostics, initial, io, units
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
-from .leafpass import (SLACK, leaf_candidates, leaf_density, leaf_force, leaf_gradient, leaf_neighbours,
-                       reuse_candidates)
+from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
+                       leaf_neighbours, reuse_candidates, walked_leaves)
 from .neighbours import LEAF, hilbert_order
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
                        particle_timesteps, rungs_for)
@@ -654,7 +654,7 @@ class Simulation:
         x, y, m = p["x"], p["y"], p["m"]
         h = self._smoothing_length(m, sigma)
         if self.summation:
-            cand = leaf_candidates(x, y, h, SLACK)
+            cand = self._block_candidates(act8, x, y, h, full, SLACK)
             # Sigma of the neighbours of active particles, with a margin for the growth of h
             need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0 + SLACK)
             sig_new = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand, need), need)
@@ -667,7 +667,7 @@ class Simulation:
                 need = needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
             p["sigma"] = sigma
         else:
-            cand = leaf_candidates(x, y, h)
+            cand = self._block_candidates(act8, x, y, h, full, 0.0)
             need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
         p["h"] = h
         nb = leaf_neighbours(x, y, h, cand, need)   # rows need: those of both passes
@@ -689,6 +689,17 @@ class Simulation:
         self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph)
         self._check_finite_block(active)
         return vx, vy, active
+
+    @staticmethod
+    def _block_candidates(act8, x, y, h, full, slack):
+        """`leaf_candidates` for an individual-step evaluation: every leaf at a synchronisation
+        point; else only the leaves within reach of a leaf with an active particle (a walk of the
+        active leaves gives them, a second walk their candidates), which hold every row the
+        passes evaluate for the active particles and every neighbour whose wake-up they decide."""
+        if full:
+            return leaf_candidates(x, y, h, slack)
+        first = leaf_candidates(x, y, h, slack, active_leaves(act8, LEAF))
+        return leaf_candidates(x, y, h, slack, walked_leaves(act8, first[0], first[1], LEAF))
 
     def _body_accel(self, x, y, m, roche):
         """b[ax, ay]: the bodies' mutual gravity and, for those that feel it, the gas (as `_evaluate`)."""

@@ -132,3 +132,26 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
         row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
         want = flags[row:row + n_c] if active[i] else np.zeros(n_c, dtype=np.uint8)
         assert np.array_equal(part[row:row + n_c], want)
+
+
+def test_partial_walk_gives_the_full_walks_lists_for_the_walked_leaves():
+    """leaf_candidates(..., leaves=) (individual timesteps) walks only the chosen leaves, and
+    their candidate lists are exactly those of the full walk; walked_leaves covers every leaf
+    that holds a particle within reach of an active one."""
+    x, y, vx, vy, m, h = _particles(n=3000, seed=5)
+    full = leafpass.leaf_candidates(x, y, h, 0.05)
+    active = np.zeros(x.size, dtype=np.uint8)   # a clump: the 40 particles nearest to particle 0
+    active[np.argsort(np.hypot(x - x[0], y - y[0]))[:40]] = 1
+    first = leafpass.leaf_candidates(x, y, h, 0.05, leafpass.active_leaves(active, LEAF))
+    leaves = leafpass.walked_leaves(active, first[0], first[1], LEAF)
+    part = leafpass.leaf_candidates(x, y, h, 0.05, leaves)
+    assert 0 < leaves.sum() < leaves.size // 2          # a real subset is walked
+    for leaf in range(leaves.size):
+        got = part[1][part[0][leaf]:part[0][leaf + 1]]
+        want = full[1][full[0][leaf]:full[0][leaf + 1]] if leaves[leaf] else []
+        assert np.array_equal(got, want)
+    # every neighbour (r < h_i + h_j) of an active particle lies in a walked leaf
+    act = np.flatnonzero(active)
+    d = np.hypot(x[act, None] - x[None, :], y[act, None] - y[None, :])
+    near = np.flatnonzero((d < h[act, None] + h[None, :]).any(axis=0))
+    assert leaves[near // LEAF].all()
