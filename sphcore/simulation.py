@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 
 from . import analytic, config as config_mod, diagnostics, initial, io, units
+from .checks import first_nonfinite, first_nonpositive, max_energy_ratio
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
@@ -288,16 +289,14 @@ class Simulation:
         derivative is traced to the term that produced it (`_term_report`)."""
         p = self.p
         for name in ("x", "y", "vx", "vy", "sigma", "h", "dsigma", "ax", "ay", "xsph_x", "xsph_y"):
-            arr = p[name]
-            bad = ~np.isfinite(arr)
-            if bad.any():
-                i = int(np.argmax(bad))
+            i = first_nonfinite(p[name])
+            if i >= 0:
                 raise SimulationError(
                     f"non-finite {name} at step {self.step_count}, t = {self.t / self.time_unit:.6g} "
                     f"{self.cfg['output']['time_unit']}, particle id {int(p['pid'][i])} at "
                     f"r = {math.hypot(p['x'][i], p['y'][i]):.4g} AU" + self._describe_terms(i))
-        if (p["sigma"] <= 0).any():
-            i = int(np.argmin(p["sigma"]))
+        i = first_nonpositive(p["sigma"])
+        if i >= 0:
             raise SimulationError(f"non-positive sigma ({p['sigma'][i]:.3g}) at step {self.step_count}, particle id "
                                   f"{int(p['pid'][i])} (continuity equation; reduce integrator.safety)")
         for name in ("ax", "ay", "x", "y"):
@@ -312,13 +311,9 @@ class Simulation:
     def _energy_ratio(self):
         """(max_i v_i^2 r_i / (G M_star), i): specific kinetic energy over the local Keplerian one."""
         p, b = self.p, self.b
-        rx, ry = p["x"] - b["x"][0], p["y"] - b["y"][0]
-        dvx, dvy = p["vx"] - b["vx"][0], p["vy"] - b["vy"][0]
-        ratio = (dvx * dvx + dvy * dvy) * np.sqrt(rx * rx + ry * ry) / b["m"][0]
-        if ratio.size == 0:
-            return 0.0, -1
-        i = int(np.argmax(ratio))   # the first NaN, if any
-        return float(ratio[i]), i
+        ratio, i = max_energy_ratio(p["x"], p["y"], p["vx"], p["vy"], b["x"][0], b["y"][0], b["vx"][0], b["vy"][0],
+                                    b["m"][0])
+        return float(ratio), int(i)   # the first NaN, if any
 
     def _check_energy(self):
         ratio, i = self._energy_ratio()
