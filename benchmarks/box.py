@@ -13,7 +13,8 @@ real + ghost particles, the rates count real particles only (the ghosts add ~25%
 Passes (fixed h, no h update): density, velocity gradient (with divergence and continuity
 rate), stress tensor, pressure + full viscous stress (+ bulk viscosity) force. Both the leaf
 passes (production) and the list-based passes (neighbour list + gather over it) are timed on
-the same particles in the same process. Writes results/benchmarks/box.csv and box.png.
+the same particles in the same process, --repeat times after one untimed round (which loads
+the kernels from the numba cache). Writes results/benchmarks/box.csv and box.png.
 """
 import argparse
 import sys
@@ -71,8 +72,9 @@ def worker(n, repeat):
     nu = 1e-4
     res = {}
     for variant in ("leaf", "list"):
-        t = _util.Timer()
-        for _ in range(repeat):
+        for rep in range(repeat + 1):
+            if rep < 2:   # round 0 loads the kernels from the numba cache: the timer restarts at round 1
+                t = _util.Timer()
             if variant == "leaf":
                 cand = t.time("tree", lambda *a: leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(*a)), x, y, h)
                 sig = t.time("density", leafpass.leaf_density, x, y, m, h, *cand)[own]
