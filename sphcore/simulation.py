@@ -331,7 +331,10 @@ class Simulation:
         """Acceleration (ax, ay) of particle i (current order) from each term alone, at the last
         evaluation: pressure, shear, bulk, MG and gravity each re-evaluated by itself (only on a
         failure; costs one force pass per term). Also the gradient-pass values of i."""
-        x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph = self._terms_input
+        x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, _, eps2, xsph = self._terms_input
+        # every leaf walked and every row flagged (an individual-step evaluation has them only
+        # near its active particles)
+        nb = leaf_neighbours(x, y, h, leaf_candidates(x, y, h))
         vis = self.cfg["viscosity"]
         none = np.zeros_like(pressure)
 
