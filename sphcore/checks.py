@@ -2,7 +2,16 @@
 `Simulation._check_finite` and `Simulation._energy_ratio`; the messages stay in simulation.py."""
 import math
 
-from numba import njit
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def count_nonfinite(a):
+    """Number of NaN or inf values in the 1-D array a (a parallel pass: the common case is 0)."""
+    bad = 0
+    for i in prange(a.size):
+        bad += 0 if math.isfinite(a[i]) else 1
+    return bad
 
 
 @njit(cache=True)

@@ -63,7 +63,7 @@ def morton_order(x, y):
     return np.argsort(morton_keys(x, y), kind="stable")
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def hilbert_keys(x, y):
     """32-bit Hilbert-curve keys of positions quantised to 16 bits per axis over their bounding box.
 
@@ -73,10 +73,12 @@ def hilbert_keys(x, y):
     keys = np.empty(n, dtype=np.int64)
     if n == 0:
         return keys
-    qx, qy = _quantised(x, y)
-    for i in range(n):
-        ix = qx[i]
-        iy = qy[i]
+    xmin, ymin = x.min(), y.min()
+    span = max(x.max() - xmin, y.max() - ymin)
+    scale = 65535.0 / span if span > 0 else 0.0
+    for i in prange(n):
+        ix = np.int64((x[i] - xmin) * scale)   # as _quantised, per particle
+        iy = np.int64((y[i] - ymin) * scale)
         d = 0
         s = 32768
         while s > 0:

@@ -33,12 +33,13 @@ import numpy as np
 import xarray as xr
 
 from . import analytic, config as config_mod, diagnostics, initial, io, units
-from .checks import first_nonfinite, first_nonpositive, max_energy_ratio
+from .checks import count_nonfinite, first_nonfinite, first_nonpositive, max_energy_ratio
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
                        leaf_neighbours, reuse_candidates, walked_leaves)
 from .neighbours import LEAF, hilbert_order
+from .pointwise import axpy, drift, gathered, isothermal, smoothing_length
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
                        particle_timesteps, rungs_for)
 
@@ -203,8 +204,8 @@ class Simulation:
 
     def _reorder(self):
         order = hilbert_order(self.p["x"], self.p["y"])
-        for key in self.p:
-            self.p[key] = self.p[key][order]
+        for key, a in self.p.items():
+            self.p[key] = gathered(a, order) if a.ndim == 1 else a[order]
         return order
 
     def _reorder_with(self, vx, vy, sigma):
@@ -217,7 +218,7 @@ class Simulation:
     def _smoothing_length(self, m, sigma):
         """h with sph.n_neighbours inside 2h, pi (2h)^2 Sigma = N_nb m, capped at sph.h_max."""
         sph = self.cfg["sph"]
-        return np.minimum(np.sqrt(sph["n_neighbours"] * m / (4.0 * math.pi * sigma)), sph["h_max"])
+        return smoothing_length(m, sigma, float(sph["n_neighbours"]), float(sph["h_max"]))
 
     def _evaluate(self, vx, vy, sigma):
         """All time derivatives at the current positions with velocities (vx, vy), densities sigma.
@@ -259,11 +260,7 @@ class Simulation:
         hydrodynamic (`leaf_force`, on the `active` rows only if given) plus the bodies' pull.
         Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body)."""
         b = self.b
-        rx, ry = x - b["x"][0], y - b["y"][0]
-        r_star = np.sqrt(rx * rx + ry * ry)
-        cs2 = self.h_over_r ** 2 * self.m_star / r_star
-        cs = np.sqrt(cs2)
-        pressure = cs2 * sigma
+        cs, pressure = isothermal(x, y, b["x"][0], b["y"][0], self.h_over_r ** 2 * self.m_star, sigma)
         tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
         vis = self.cfg["viscosity"]
         rows = () if active is None else (active,)
@@ -289,8 +286,8 @@ class Simulation:
         derivative is traced to the term that produced it (`_term_report`)."""
         p = self.p
         for name in ("x", "y", "vx", "vy", "sigma", "h", "dsigma", "ax", "ay", "xsph_x", "xsph_y"):
-            i = first_nonfinite(p[name])
-            if i >= 0:
+            if count_nonfinite(p[name]):
+                i = first_nonfinite(p[name])
                 raise SimulationError(
                     f"non-finite {name} at step {self.step_count}, t = {self.t / self.time_unit:.6g} "
                     f"{self.cfg['output']['time_unit']}, particle id {int(p['pid'][i])} at "
@@ -436,11 +433,11 @@ class Simulation:
         dt = self.dt_next
         p, b = self.p, self.b
         half = 0.5 * dt
-        vx_half = p["vx"] + half * p["ax"]
-        vy_half = p["vy"] + half * p["ay"]
+        vx_half = axpy(p["vx"], half, p["ax"])
+        vy_half = axpy(p["vy"], half, p["ay"])
         sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half)
-        p["x"] = p["x"] + dt * (vx_half + p["xsph_x"])
-        p["y"] = p["y"] + dt * (vy_half + p["xsph_y"])
+        p["x"] = drift(p["x"], dt, vx_half, p["xsph_x"])
+        p["y"] = drift(p["y"], dt, vy_half, p["xsph_y"])
         free = self.feels_gas
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
@@ -449,16 +446,16 @@ class Simulation:
         self.t += dt
         self._move_fixed_bodies()
         p["vx"], p["vy"], p["sigma"] = vx_half, vy_half, sig_half
-        vx_pred = vx_half + half * p["ax"]
-        vy_pred = vy_half + half * p["ay"]
+        vx_pred = axpy(vx_half, half, p["ax"])
+        vy_pred = axpy(vy_half, half, p["ay"])
         sig_pred = self._advance_sigma(sig_half, p["dsigma"], half)
         # the evaluation reorders p (including vx_half, ... stored in p) and the predictions
         self._evaluate(vx_pred, vy_pred, sig_pred)
         self.updates += self.p["x"].size
         self.evaluations += 1
         p = self.p
-        p["vx"] = p["vx"] + half * p["ax"]
-        p["vy"] = p["vy"] + half * p["ay"]
+        p["vx"] = axpy(p["vx"], half, p["ax"])
+        p["vy"] = axpy(p["vy"], half, p["ay"])
         p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]

@@ -1,17 +1,18 @@
 """The single-pass step checks (sphcore/checks.py) agree with the numpy expressions they replace."""
 import numpy as np
 
-from sphcore.checks import first_nonfinite, first_nonpositive, max_energy_ratio
+from sphcore.checks import count_nonfinite, first_nonfinite, first_nonpositive, max_energy_ratio
 
 
 def test_first_nonfinite_and_nonpositive_match_numpy():
     rng = np.random.default_rng(4)
     a = rng.random(1000) + 0.5
-    assert first_nonfinite(a) == -1 and first_nonpositive(a) == -1
+    assert first_nonfinite(a) == -1 and first_nonpositive(a) == -1 and count_nonfinite(a) == 0
     for bad in (np.nan, np.inf, -np.inf):
         b = a.copy()
         b[[317, 802]] = bad
         assert first_nonfinite(b) == int(np.argmax(~np.isfinite(b))) == 317
+        assert count_nonfinite(b) == 2
     c = a.copy()
     c[[40, 600, 700]] = [0.0, -2.0, -2.0]
     assert first_nonpositive(c) == int(np.argmin(c)) == 600
@@ -29,3 +30,23 @@ def test_energy_ratio_is_bitwise_the_numpy_expression():
     assert i == 1234 and np.isnan(r)
     e = np.empty(0)
     assert max_energy_ratio(e, e, e, e, x0, y0, vx0, vy0, m) == (0.0, -1)
+
+
+def test_pointwise_kernels_are_bitwise_the_numpy_expressions():
+    from sphcore.pointwise import axpy, drift, gathered, isothermal, smoothing_length
+    rng = np.random.default_rng(6)
+    a, b, c = (rng.standard_normal(3001) for _ in range(3))
+    assert np.array_equal(axpy(a, 0.37, b), a + 0.37 * b)
+    assert np.array_equal(drift(a, 0.011, b, c), a + 0.011 * (b + c))
+    m, sigma = rng.random(3001) + 0.1, rng.random(3001) + 1e-3
+    sigma[5] = np.nan
+    want = np.minimum(np.sqrt(100 * m / (4.0 * np.pi * sigma)), 0.9)
+    assert np.array_equal(smoothing_length(m, sigma, 100.0, 0.9), want, equal_nan=True)
+    assert np.isnan(smoothing_length(m, sigma, 100.0, 0.9)[5])          # NaN is not capped away
+    x, y = 5 * a, 5 * b
+    cs2 = 0.05 ** 2 * 1.0 / np.sqrt((x - 0.1) ** 2 + (y + 0.2) ** 2)
+    cs, p = isothermal(x, y, 0.1, -0.2, 0.05 ** 2 * 1.0, sigma)
+    assert np.array_equal(cs, np.sqrt(cs2)) and np.array_equal(p, cs2 * sigma, equal_nan=True)
+    order = rng.permutation(3001)
+    assert np.array_equal(gathered(a, order), a[order])
+    assert np.array_equal(gathered(order, order), order[order])
