@@ -31,7 +31,7 @@ def _spread_bits(v):
     return v
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def _quantised(x, y):
     """Positions as 16-bit integers per axis over their common bounding square (for curve keys)."""
     xmin, ymin = x.min(), y.min()
@@ -39,7 +39,7 @@ def _quantised(x, y):
     scale = 65535.0 / span if span > 0 else 0.0
     ix = np.empty(x.size, dtype=np.int64)
     iy = np.empty(x.size, dtype=np.int64)
-    for i in range(x.size):
+    for i in prange(x.size):
         ix[i] = np.int64((x[i] - xmin) * scale)
         iy[i] = np.int64((y[i] - ymin) * scale)
     return ix, iy
@@ -73,12 +73,10 @@ def hilbert_keys(x, y):
     keys = np.empty(n, dtype=np.int64)
     if n == 0:
         return keys
-    xmin, ymin = x.min(), y.min()
-    span = max(x.max() - xmin, y.max() - ymin)
-    scale = 65535.0 / span if span > 0 else 0.0
+    qx, qy = _quantised(x, y)
     for i in prange(n):
-        ix = np.int64((x[i] - xmin) * scale)   # as _quantised, per particle
-        iy = np.int64((y[i] - ymin) * scale)
+        ix = qx[i]
+        iy = qy[i]
         d = 0
         s = 32768
         while s > 0:
