@@ -755,6 +755,12 @@ class Simulation:
             keep = ~remove
             for key in self.p:
                 self.p[key] = self.p[key][keep]
+            # the last evaluation's per-particle values that the next timestep uses, kept aligned
+            # with the particles (p[h, ax, ay] are compacted above)
+            for name in ("_cs", "_div", "_vsig", "n_nb"):
+                a = getattr(self, name, None)
+                if a is not None and a.shape[0] == keep.size:
+                    setattr(self, name, a[keep])
 
     # ------------------------------------------------------------------ records
     def elements(self):
