@@ -2,13 +2,18 @@
 
     python benchmarks/allocation.py [--n 100000] [--steps 6]
 
-The passes and the integrator allocate their outputs and temporaries afresh every step
-(numpy arrays and numba's NRT arrays; numba allocates through CPython's allocator, so
-tracemalloc sees both). Per step, for global and for individual timesteps (one cycle):
+Global stepping writes every array into the run's Workspace (sphcore/workspace.py: buffers
+reused from step to step, the particle fields double-buffered); individual timesteps allocate
+their outputs and temporaries afresh (numpy arrays and numba's NRT arrays; numba allocates
+through CPython's allocator, so tracemalloc sees both). Per step, for global and for
+individual timesteps (one cycle):
 
-  - nrt_allocations: arrays allocated inside numba code (NUMBA_NRT_STATS counters);
-  - transient_bytes_per_particle: the high-water mark of memory above the state during the
-    step (tracemalloc peak minus the memory held before it), per particle;
+  - workspace_allocations: Workspace buffers allocated or grown (global stepping only);
+  - nrt_allocations: NRT allocations counted by NUMBA_NRT_STATS: arrays allocated inside
+    numba code, and one meminfo (~48 B) for every numpy array passed into a compiled function
+    (nrt_per_array_argument: measured on a function of three arrays that allocates nothing);
+  - transient_bytes_step / _per_particle: the high-water mark of memory above the state during
+    the step (tracemalloc peak minus the memory held before it);
   - nrt_alloc_us: the time of one small allocation inside numba code (np.empty(64) and
     its release, in a loop of 1e5, less the same loop writing into one existing array);
   - alloc_overhead_us: the extra time of a fresh array of n doubles (allocate + write every
@@ -94,6 +99,22 @@ def _nrt_alloc_us(k=100000):
     return 1e6 * (best[0] - best[1]) / k
 
 
+def _nrt_per_array_argument():
+    """NRT allocations of one call of a compiled function of three arrays that allocates nothing, / 3."""
+    import numpy as np
+    from numba import njit
+    from numba.core.runtime import rtsys
+
+    @njit
+    def first_sum(a, b, c):
+        return a[0] + b[0] + c[0]
+    a = np.ones(8)
+    first_sum(a, a, a)
+    s0 = rtsys.get_allocation_stats().alloc
+    first_sum(a, a, a)
+    return (rtsys.get_allocation_stats().alloc - s0) / 3.0
+
+
 def worker(a):
     import tracemalloc
 
@@ -106,13 +127,16 @@ def worker(a):
         n = int(sim.p["x"].size)
         overhead = max(_alloc_overhead_us(n), 0.0)
         small = _nrt_alloc_us()
+        per_arg = _nrt_per_array_argument()
         cpu, nrt, transient = [], [], []
+        ws0 = sim.ws.allocations if sim.ws is not None else 0
         for _ in range(a.steps):   # timed without tracemalloc
             s0 = rtsys.get_allocation_stats().alloc
             c0 = time.process_time()
             sim.step()
             cpu.append(time.process_time() - c0)
             nrt.append(rtsys.get_allocation_stats().alloc - s0)
+        ws_per_step = (sim.ws.allocations - ws0) / a.steps if sim.ws is not None else ""
         tracemalloc.start()
         for _ in range(a.steps):
             tracemalloc.reset_peak()
@@ -126,7 +150,8 @@ def worker(a):
         numpy_arrays = trans / (8.0 * n)
         cost_ms = 1e-3 * (small * n_nrt + overhead * numpy_arrays)
         rows.append({"mode": "individual" if individual else "global", "n": n, "steps": a.steps,
-                     "cpu_ms_step": step_ms, "nrt_allocations": n_nrt,
+                     "cpu_ms_step": step_ms, "workspace_allocations": ws_per_step, "nrt_allocations": n_nrt,
+                     "nrt_per_array_argument": per_arg, "transient_bytes_step": trans,
                      "transient_bytes_per_particle": trans / n, "transient_arrays_of_n": numpy_arrays,
                      "nrt_alloc_us": small, "alloc_overhead_us": overhead, "alloc_cost_ms": cost_ms,
                      "alloc_share_of_step": cost_ms / step_ms, "load": _util.load_average()})
@@ -145,7 +170,8 @@ def main():
     os.environ["NUMBA_NRT_STATS"] = "1"   # inherited by the worker
     out = _util.run_worker("allocation.py", ["--n", str(a.n), "--steps", str(a.steps)], threads=1)
     _util.write_csv("allocation.csv", out["rows"])
-    _util.print_table(out["rows"], ["mode", "n", "cpu_ms_step", "nrt_allocations", "transient_bytes_per_particle",
+    _util.print_table(out["rows"], ["mode", "n", "cpu_ms_step", "workspace_allocations", "nrt_allocations",
+                                    "nrt_per_array_argument", "transient_bytes_step", "transient_bytes_per_particle",
                                     "transient_arrays_of_n", "nrt_alloc_us", "alloc_overhead_us", "alloc_cost_ms",
                                     "alloc_share_of_step", "load"])
 

@@ -91,14 +91,14 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
 
 
 @njit(parallel=True, cache=True)
-def shear_tensor(vgrad, nu, sigma):
+def shear_tensor(vgrad, nu, sigma, out=None):
     """tau_i^{ab} = nu Sigma_i s_i^{ab}, s^{ab} = V^{ab} + V^{ba} - (2/3) delta^{ab} V^{cc} (eq. 17).
 
     Returned as (n, 3): xx, xy, yy components (symmetric); the 3D factor 2/3 is kept as the
-    paper does.
+    paper does. Into out ((n, 3)) if given.
     """
     n = sigma.size
-    tau = np.empty((n, 3))
+    tau = np.empty((n, 3)) if out is None else out
     for i in prange(n):
         trace = vgrad[i, 0, 0] + vgrad[i, 1, 1]
         c = nu * sigma[i]

@@ -29,10 +29,11 @@ the same compiled code (restarts reproduce uninterrupted runs exactly).
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import config, get_thread_id, njit, prange
 
 from .kernels import SIGMA_2D
 from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree
+from .workspace import Workspace
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
@@ -42,30 +43,29 @@ TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r
 
 
 @njit(parallel=True, cache=True)
-def leaf_candidates(x, y, h, slack=0.0, leaves=None):
-    """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
-    tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
-
-    With slack > 0 the walk uses (1 + slack) h, so the same candidates serve any h' <= (1 + slack) h
-    (`reuse_candidates`); the per-particle test in the passes uses the exact boxes, so the pairs
-    and the order of the sums are the same as with an exact walk. With `leaves` (uint8 per leaf)
-    only the leaves with leaves[L] != 0 are walked (the others get no candidates): their lists
-    are those of the full walk (individual timesteps, `walked_leaves`)."""
+def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_buf, scratch, stacks):
+    """The work of `leaf_candidates` in the buffers given (box_buf, walk_buf: >= 2 p2 rows; cstart:
+    n_leaf + 1; keep: (n_leaf, KEEP); scratch: (threads, p2) and stacks: (threads, MAX_DEPTH),
+    one row per thread). Returns (full, box, p2): cleaf is full[:cstart[n_leaf]], where full is
+    cleaf_buf if it is large enough, else a new array with 25 % headroom."""
     n = x.size
-    box, p2 = build_tree(x, y, h)
+    box, p2 = build_tree(x, y, h, box_buf)
     walk = box
     if slack > 0.0:
-        walk = box.copy()
-        walk[:, 4] *= 1.0 + slack
+        walk = walk_buf[:box.shape[0]]
+        for k in range(box.shape[0]):
+            for f in range(4):
+                walk[k, f] = box[k, f]
+            walk[k, 4] = box[k, 4] * (1.0 + slack)
     n_leaf = max(1, (n + LEAF - 1) // LEAF)
     n_chunk = (n_leaf + 63) // 64
-    cstart = np.zeros(n_leaf + 1, dtype=np.int64)
+    cstart[:] = 0
     # one walk per leaf, in ascending leaf order (runs in memory, no sort); the candidates are kept
     # from the counting walk when there are at most KEEP of them, else the leaf is walked again
-    keep = np.empty((n_leaf, KEEP), dtype=np.int64)
     for chunk in prange(n_chunk):
-        buf = np.empty(p2, dtype=np.int64)
-        stack = np.empty(MAX_DEPTH, dtype=np.int64)
+        t = get_thread_id()
+        buf = scratch[t]
+        stack = stacks[t]
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
             if leaves is not None and leaves[leaf] == 0:
                 continue   # cstart[leaf + 1] stays 0: no candidates
@@ -75,10 +75,14 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None):
                 keep[leaf, :c] = buf[:c]
     for leaf in range(n_leaf):
         cstart[leaf + 1] += cstart[leaf]
-    cleaf = np.empty(cstart[n_leaf], dtype=np.int64)
+    full = cleaf_buf
+    if cleaf_buf.size < cstart[n_leaf]:
+        full = np.empty(cstart[n_leaf] + cstart[n_leaf] // 4, dtype=np.int64)
+    cleaf = full[:cstart[n_leaf]]
     for chunk in prange(n_chunk):
-        buf = np.empty(p2, dtype=np.int64)
-        stack = np.empty(MAX_DEPTH, dtype=np.int64)
+        t = get_thread_id()
+        buf = scratch[t]
+        stack = stacks[t]
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
             c = cstart[leaf + 1] - cstart[leaf]
             if c > KEEP:
@@ -86,7 +90,42 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None):
                 cleaf[cstart[leaf]:cstart[leaf] + c] = buf[:c]
             else:
                 cleaf[cstart[leaf]:cstart[leaf] + c] = keep[leaf, :c]
-    return cstart, cleaf, box, p2
+    return full, box, p2
+
+
+def tree_size(n):
+    """(n_leaf, p2): the leaves of n particles and the leaves of the tree's bottom level (`build_tree`)."""
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    return n_leaf, 1 << max(0, (n_leaf - 1).bit_length())
+
+
+def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
+    """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
+    tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
+
+    With slack > 0 the walk uses (1 + slack) h, so the same candidates serve any h' <= (1 + slack) h
+    (`reuse_candidates`); the per-particle test in the passes uses the exact boxes, so the pairs
+    and the order of the sums are the same as with an exact walk. With `leaves` (uint8 per leaf)
+    only the leaves with leaves[L] != 0 are walked (the others get no candidates): their lists
+    are those of the full walk (individual timesteps, `walked_leaves`). With a `Workspace` ws
+    the arrays are its buffers (valid until the next call with the same ws), else new ones."""
+    if ws is None:
+        ws = Workspace()
+    n_leaf, p2 = tree_size(x.size)
+    threads = config.NUMBA_NUM_THREADS
+    cleaf_buf = ws.buffer("cand_cleaf")
+    if cleaf_buf is None:
+        cleaf_buf = ws.array("cand_cleaf", 40 * n_leaf, dtype=np.int64, headroom=0.25)
+    full, box, p2 = _candidates(x, y, h, slack, leaves, ws.array("cand_box", 2 * p2, (5,)),
+                                 ws.array("cand_walk", 2 * p2, (5,)) if slack > 0.0 else ws.array("cand_walk", 1, (5,)),
+                                 ws.array("cand_cstart", n_leaf + 1, dtype=np.int64),
+                                 ws.array("cand_keep", n_leaf, (KEEP,), dtype=np.int64), cleaf_buf,
+                                 ws.array("cand_scratch", threads, (p2,), dtype=np.int64),
+                                 ws.array("cand_stack", threads, (MAX_DEPTH,), dtype=np.int64))
+    if not np.may_share_memory(full, cleaf_buf):
+        ws.adopt("cand_cleaf", full)   # outgrown: the kernel made a larger one
+    cstart = ws.array("cand_cstart", n_leaf + 1, dtype=np.int64)
+    return cstart, full[:cstart[n_leaf]], box, p2
 
 
 @njit(cache=True)
@@ -115,32 +154,53 @@ def active_leaves(active, leaf_size):
     return pad.reshape(n_leaf, leaf_size).max(axis=1)
 
 
-def reuse_candidates(cand, x, y, h_old, h_new, slack):
+@njit(cache=True)
+def _within_slack(h_old, h_new, slack):
+    """Is h_new <= (1 + slack) h_old everywhere (as np.all of the same comparison)?"""
+    grow = 1.0 + slack
+    for i in range(h_old.size):
+        if not h_new[i] <= grow * h_old[i]:
+            return False
+    return True
+
+
+def reuse_candidates(cand, x, y, h_old, h_new, slack, ws=None):
     """Candidates for h_new from those built for h_old with `slack` (one tree walk per step with
-    summation density): valid when h_new <= (1 + slack) h_old everywhere, else a new walk."""
-    if np.all(h_new <= (1.0 + slack) * h_old):
-        box, p2 = build_tree(x, y, h_new)
+    summation density): valid when h_new <= (1 + slack) h_old everywhere, else a new walk.
+    ws: the Workspace of `leaf_candidates` (the boxes go into its buffer)."""
+    if _within_slack(h_old, h_new, slack):
+        box, p2 = build_tree(x, y, h_new, None if ws is None else ws.array("cand_box", cand[2].shape[0], (5,)))
         return cand[0], cand[1], box, p2
-    return leaf_candidates(x, y, h_new)
+    return leaf_candidates(x, y, h_new, ws=ws)
+
+
+@njit(cache=True)
+def max_candidates(cstart):
+    """The largest number of candidate leaves of one leaf (at least 1)."""
+    max_c = 1
+    for leaf in range(cstart.size - 1):
+        max_c = max(max_c, cstart[leaf + 1] - cstart[leaf])
+    return max_c
 
 
 @njit(parallel=True, cache=True)
-def leaf_masks(x, y, h, cstart, cleaf, box, p2, active=None):
+def leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, active=None):
     """Which candidate leaves each particle reaches: flags[LEAF cstart[L] + (i - LEAF L) n_L + k]
     = 1 when candidate k of i's leaf L (n_L candidates), leaf K = cleaf[cstart[L] + k], lies within
     h_i + hmax_K of particle i (box distance, exact boxes and h), else 0. The test is made
     once per particle and candidate leaf (vectorised over the leaf's candidates, whose boxes are
     copied together first) and shared by the passes that use the same h (`leaf_neighbours`);
-    rows with active[i] == 0 stay 0. Size: LEAF bytes per candidate entry."""
+    rows with active[i] == 0 are 0. Size: LEAF bytes per candidate entry. Written into flags
+    (uint8, LEAF cstart[n_leaf]), with the per-thread box scratch (numba.config.NUMBA_NUM_THREADS,
+    5, >= `max_candidates`): the thread count is read by the caller, at run time (inside
+    compiled and cached code it would be the one of the compilation)."""
     n = x.size
     n_leaf = cstart.size - 1
-    max_c = 1
-    for leaf in range(n_leaf):
-        max_c = max(max_c, cstart[leaf + 1] - cstart[leaf])
-    flags = np.zeros(LEAF * cstart[n_leaf], dtype=np.uint8)
+    if active is not None:
+        flags[:] = 0
     n_chunk = (n_leaf + 63) // 64
     for chunk in prange(n_chunk):
-        cbox = np.empty((5, max_c))   # the candidates' boxes, one row per box field
+        cbox = scratch[get_thread_id()]   # the candidates' boxes, one row per box field
         for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
@@ -163,22 +223,29 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, active=None):
     return flags
 
 
-def leaf_neighbours(x, y, h, cand, active=None):
+def leaf_neighbours(x, y, h, cand, active=None, ws=None):
     """(cstart, cleaf, flags): the arguments of the passes for smoothing lengths h, from the
     candidates `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
-    `reuse_candidates`); active: only those rows (uint8), as in the passes."""
+    `reuse_candidates`); active: only those rows (uint8), as in the passes. With a Workspace
+    ws the flags are its buffer (valid until its next `leaf_neighbours`)."""
     cstart, cleaf, box, p2 = cand
     rows = () if active is None else (active,)
-    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, *rows)
+    if ws is None:
+        ws = Workspace()
+    threads = config.NUMBA_NUM_THREADS
+    width = max(max_candidates(cstart), ws.capacity("flags_box") // (5 * threads))
+    flags = ws.array("flags", LEAF * int(cstart[-1]), dtype=np.uint8)
+    scratch = ws.array("flags_box", threads * 5 * width).reshape(threads, 5, width)
+    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, *rows)
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None):
+def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
-    the j = i candidate)."""
+    the j = i candidate); into out if given."""
     n = x.size
     n_leaf = cstart.size - 1
-    sigma = np.empty(n)
+    sigma = np.empty(n) if out is None else out
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
             if active is not None and active[i] == 0:
@@ -221,20 +288,32 @@ def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None):
+def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None,
+                  out=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     The quantities of `hydro.gradient_pass` (without its density sum): dsigma, div,
-    vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb.
+    vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb. out = (dsigma, div,
+    vgrad, xsph, n_nb, vol): arrays of those shapes (vgrad (1, 2, 2), xsph (1, 2) when not
+    wanted) and vol (n) scratch, used instead of new ones.
     """
     n = x.size
     n_leaf = cstart.size - 1
-    dsigma = np.empty(n)
-    div = np.empty(n)
-    vgrad = np.zeros((n, 2, 2)) if want_gradient else np.zeros((1, 2, 2))
-    xsph = np.zeros((n, 2)) if want_xsph else np.zeros((1, 2))
-    n_nb = np.empty(n, dtype=np.int32)
-    vol = m / sigma
+    if out is None:
+        dsigma = np.empty(n)
+        div = np.empty(n)
+        vgrad = np.zeros((n, 2, 2)) if want_gradient else np.zeros((1, 2, 2))
+        xsph = np.zeros((n, 2)) if want_xsph else np.zeros((1, 2))
+        n_nb = np.empty(n, dtype=np.int32)
+        vol = np.empty(n)
+    else:
+        dsigma, div, vgrad, xsph, n_nb, vol = out
+        if active is not None or not want_gradient:
+            vgrad[:] = 0.0   # rows not evaluated are 0, as in new arrays
+        if active is not None or not want_xsph:
+            xsph[:] = 0.0
+    for i in prange(n):
+        vol[i] = m[i] / sigma[i]
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
             if active is not None and active[i] == 0:
@@ -320,25 +399,35 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags,
-               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta, active=None):
+               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta, active=None, out=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
-    Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`."""
+    Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`.
+    out = (ax, ay, vsig, scratch): the outputs (n each) and a (5, n) scratch, used instead of
+    new arrays."""
     n = x.size
     n_leaf = cstart.size - 1
-    ax = np.empty(n)
-    ay = np.empty(n)
-    vsig = np.zeros(n)
-    ps2 = pressure / (sigma * sigma)
-    inv_s = 1.0 / sigma
-    bulk16 = -bulk_f / 16.0
-    if want_shear:
-        t0 = np.ascontiguousarray(tau[:, 0])
-        t1 = np.ascontiguousarray(tau[:, 1])
-        t2 = np.ascontiguousarray(tau[:, 2])
+    if out is None:
+        ax = np.empty(n)
+        ay = np.empty(n)
+        vsig = np.zeros(n)
+        scratch = np.empty((5, n))
     else:
-        t0 = np.zeros(n)
-        t1 = np.zeros(n)
-        t2 = np.zeros(n)
+        ax, ay, vsig, scratch = out
+        if active is not None:
+            vsig[:] = 0.0   # rows not evaluated are 0, as in a new array
+    # per particle: p / Sigma^2, 1 / Sigma and the stress components (contiguous)
+    ps2 = scratch[0]
+    inv_s = scratch[1]
+    t0 = scratch[2]
+    t1 = scratch[3]
+    t2 = scratch[4]
+    for i in prange(n):
+        ps2[i] = pressure[i] / (sigma[i] * sigma[i])
+        inv_s[i] = 1.0 / sigma[i]
+        t0[i] = tau[i, 0] if want_shear else 0.0
+        t1[i] = tau[i, 1] if want_shear else 0.0
+        t2[i] = tau[i, 2] if want_shear else 0.0
+    bulk16 = -bulk_f / 16.0
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
             if active is not None and active[i] == 0:

@@ -32,13 +32,17 @@ def _spread_bits(v):
 
 
 @njit(parallel=True, cache=True)
-def _quantised(x, y):
-    """Positions as 16-bit integers per axis over their common bounding square (for curve keys)."""
+def _quantised(x, y, out=None):
+    """Positions as 16-bit integers per axis over their common bounding square (for curve keys);
+    into out = (ix, iy) if given."""
     xmin, ymin = x.min(), y.min()
     span = max(x.max() - xmin, y.max() - ymin)
     scale = 65535.0 / span if span > 0 else 0.0
-    ix = np.empty(x.size, dtype=np.int64)
-    iy = np.empty(x.size, dtype=np.int64)
+    if out is None:
+        ix = np.empty(x.size, dtype=np.int64)
+        iy = np.empty(x.size, dtype=np.int64)
+    else:
+        ix, iy = out
     for i in prange(x.size):
         ix[i] = np.int64((x[i] - xmin) * scale)
         iy[i] = np.int64((y[i] - ymin) * scale)
@@ -64,16 +68,22 @@ def morton_order(x, y):
 
 
 @njit(parallel=True, cache=True)
-def hilbert_keys(x, y):
+def hilbert_keys(x, y, out=None):
     """32-bit Hilbert-curve keys of positions quantised to 16 bits per axis over their bounding box.
 
     Consecutive Hilbert keys are always adjacent cells (the Z curve jumps), so LEAF consecutive
-    particles form compact boxes: about 25% fewer candidate pairs in the leaf passes."""
+    particles form compact boxes: about 25% fewer candidate pairs in the leaf passes.
+    out = (keys, ix, iy): the keys and the quantised positions' scratch (int64, n each)."""
     n = x.size
-    keys = np.empty(n, dtype=np.int64)
+    if out is None:
+        keys = np.empty(n, dtype=np.int64)
+        scratch = (np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+    else:
+        keys = out[0]
+        scratch = (out[1], out[2])
     if n == 0:
         return keys
-    qx, qy = _quantised(x, y)
+    qx, qy = _quantised(x, y, scratch)
     for i in prange(n):
         ix = qx[i]
         iy = qy[i]
@@ -93,23 +103,74 @@ def hilbert_keys(x, y):
     return keys
 
 
-def hilbert_order(x, y):
-    """Permutation that sorts particles along the Hilbert curve (stable, deterministic)."""
-    return np.argsort(hilbert_keys(x, y), kind="stable")
+def hilbert_order(x, y, ws=None):
+    """Permutation that sorts particles along the Hilbert curve (stable, deterministic): the
+    stable argsort of `hilbert_keys`, which is unique (ties in key order of index), so
+    `radix_argsort` with the buffers of the Workspace ws gives the same permutation."""
+    if ws is None:
+        return np.argsort(hilbert_keys(x, y), kind="stable")
+    n = x.size
+    keys = hilbert_keys(x, y, (ws.array("hilbert_keys", n, dtype=np.int64),
+                               ws.array("hilbert_ix", n, dtype=np.int64),
+                               ws.array("hilbert_iy", n, dtype=np.int64)))
+    return radix_argsort(keys, ws.array("hilbert_order", n, dtype=np.int64),
+                         ws.array("hilbert_ix", n, dtype=np.int64), ws.array("hilbert_iy", n, dtype=np.int64),
+                         ws.array("radix_count", RADIX, dtype=np.int64))
+
+
+RADIX = 1 << 11   # digit values of `radix_argsort` (3 passes for the 32-bit Hilbert keys)
 
 
 @njit(cache=True)
-def build_tree(x, y, h):
+def radix_argsort(keys, order, scratch_index, scratch_key, count):
+    """Stable argsort of non-negative int64 keys < 2^33 (LSD radix sort, 11-bit digits) into
+    order, with scratch arrays of the same size and count[RADIX]: no allocation (keys is
+    overwritten). Equal to np.argsort(keys, kind="stable"), the one stable order."""
+    n = keys.size
+    src_i, dst_i = order, scratch_index
+    src_k, dst_k = keys, scratch_key
+    for i in range(n):
+        order[i] = i
+    passes = 3
+    for p in range(passes):
+        shift = 11 * p
+        count[:] = 0
+        for i in range(n):
+            count[(src_k[i] >> shift) & (RADIX - 1)] += 1
+        total = 0
+        for d in range(RADIX):
+            c = count[d]
+            count[d] = total
+            total += c
+        for i in range(n):
+            d = (src_k[i] >> shift) & (RADIX - 1)
+            dst_i[count[d]] = src_i[i]
+            dst_k[count[d]] = src_k[i]
+            count[d] += 1
+        src_i, dst_i = dst_i, src_i
+        src_k, dst_k = dst_k, src_k
+    # after an odd number of passes the result is in scratch_index
+    for i in range(n):
+        order[i] = src_i[i]
+    return order
+
+
+@njit(cache=True)
+def build_tree(x, y, h, out=None):
     """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over sorted particles.
 
     Returns (box[n_nodes, 5], n_leaf_pow2). Empty nodes have an inverted box and hmax = -1.
+    out: a (rows >= 2 p2, 5) buffer to use (its first 2 p2 rows), else a new array.
     """
     n = x.size
     n_leaf = max(1, (n + LEAF - 1) // LEAF)
     p2 = 1
     while p2 < n_leaf:
         p2 *= 2
-    box = np.empty((2 * p2, 5))
+    if out is not None and out.shape[0] >= 2 * p2:
+        box = out[:2 * p2]
+    else:
+        box = np.empty((2 * p2, 5))
     for k in range(2 * p2):
         box[k, 0] = np.inf
         box[k, 1] = -np.inf

@@ -18,6 +18,12 @@ with power-of-two steps dt_max / 2^k; one `step()` is then one cycle dt_max betw
 synchronisation points (outputs, checkpoints and the energy check happen only there). The
 default, global stepping, is a separate code path and unchanged.
 
+Memory (global stepping): every array the step writes is a buffer of the run's `Workspace`
+(`self.ws`), reused from step to step, the particle fields double-buffered for the Hilbert
+reordering; the kicks, drifts and continuity updates are made in place, and removed particles
+are compacted in place. So a step allocates no array that grows with N (`benchmarks/allocation.py`
+counts what is left). Individual steps allocate their arrays afresh (`self.ws` is None).
+
 Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
 nothing. As soon as one planet is free, the star is integrated too: an inertial frame in which
 the star feels the planets and all gas, with the total momentum set to zero at release.
@@ -39,9 +45,11 @@ from .hydro import shear_tensor
 from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
                        leaf_neighbours, reuse_candidates, walked_leaves)
 from .neighbours import LEAF, hilbert_order
-from .pointwise import axpy, drift, gathered, isothermal, smoothing_length
+from .pointwise import (axpy, boundary_codes, compact, drift, gathered, indices_of, isothermal, mark_within,
+                        scale_column, smoothing_length)
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
                        particle_timesteps, rungs_for)
+from .workspace import Workspace
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
 
@@ -64,6 +72,8 @@ class Simulation:
         self.dt_next = 0.0
         self.updates = 0          # particle updates (force evaluations + closing kicks) so far
         self.individual = cfg["integrator"]["individual"]
+        # the step's reusable arrays (module docstring); None: allocate afresh (individual steps)
+        self.ws = None if self.individual else Workspace()
         self.body_rung = 0        # individual steps: rung of the free bodies in the current cycle
         self.woken = 0            # individual steps: particles woken by a faster neighbour so far
         self.evaluations = 0      # force evaluations (global: one per step; individual: one per substep)
@@ -203,9 +213,13 @@ class Simulation:
         return out
 
     def _reorder(self):
-        order = hilbert_order(self.p["x"], self.p["y"])
+        ws = self.ws
+        order = hilbert_order(self.p["x"], self.p["y"], ws)
         for key, a in self.p.items():
-            self.p[key] = gathered(a, order) if a.ndim == 1 else a[order]
+            if a.ndim == 1:   # into the half of the field's double buffer it does not occupy
+                self.p[key] = gathered(a, order, None if ws is None else ws.spare(key, a))
+            else:
+                self.p[key] = a[order]
         return order
 
     def _reorder_with(self, vx, vy, sigma):
@@ -215,10 +229,20 @@ class Simulation:
         self._reorder()
         return p.pop("_vx"), p.pop("_vy"), p.pop("_sig")
 
-    def _smoothing_length(self, m, sigma):
+    def _smoothing_length(self, m, sigma, out=None):
         """h with sph.n_neighbours inside 2h, pi (2h)^2 Sigma = N_nb m, capped at sph.h_max."""
         sph = self.cfg["sph"]
-        return smoothing_length(m, sigma, float(sph["n_neighbours"]), float(sph["h_max"]))
+        return smoothing_length(m, sigma, float(sph["n_neighbours"]), float(sph["h_max"]), out)
+
+    def _field(self, key, n):
+        """The array of p[key] to overwrite with a new value (after the reordering), or a workspace
+        buffer while p has no such field yet (the first evaluation)."""
+        a = self.p.get(key)
+        return a if a is not None and a.shape[0] == n else self.ws.array("new_" + key, n)
+
+    def _buffer(self, name, n, tail=(), dtype=np.float64):
+        """The workspace buffer `name` (n rows), or None without a workspace (a kernel then allocates)."""
+        return None if self.ws is None else self.ws.array(name, n, tail, dtype)
 
     def _evaluate(self, vx, vy, sigma):
         """All time derivatives at the current positions with velocities (vx, vy), densities sigma.
@@ -226,24 +250,35 @@ class Simulation:
         Fills p[ax, ay, dsigma, xsph_x, xsph_y, h] and b[ax, ay]; reorders the particles along
         the Hilbert curve first (vx, vy, sigma are reordered with them and returned).
         """
-        p = self.p
+        p, ws = self.p, self.ws
         vx, vy, sigma = self._reorder_with(vx, vy, sigma)
         x, y, m = p["x"], p["y"], p["m"]
-        h = self._smoothing_length(m, sigma)
+        n = x.size
+        # with a workspace the outputs go into the buffers of p's fields (just reordered, and
+        # overwritten here) and of the workspace
+        buf = (lambda key: None) if ws is None else (lambda key: self._field(key, n))
+        h = self._smoothing_length(m, sigma, None if ws is None else
+                                   ws.array("h_first", n) if self.summation else buf("h"))
         # leaf-buffered passes (leafpass.py): no neighbour list, pairs inside the support of h
         if self.summation:
-            cand = leaf_candidates(x, y, h, SLACK)
-            sigma = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand))
+            cand = leaf_candidates(x, y, h, SLACK, ws=ws)
+            sigma = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand, ws=ws), out=buf("sigma"))
             h_old = h
-            h = self._smoothing_length(m, sigma)
-            cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
+            h = self._smoothing_length(m, sigma, buf("h"))
+            cand = reuse_candidates(cand, x, y, h_old, h, SLACK, ws=ws)
             p["sigma"] = sigma
         else:
-            cand = leaf_candidates(x, y, h)
+            cand = leaf_candidates(x, y, h, ws=ws)
         p["h"] = h
-        nb = leaf_neighbours(x, y, h, cand)   # one particle-leaf test for both passes with this h
+        nb = leaf_neighbours(x, y, h, cand, ws=ws)   # one particle-leaf test for both passes with this h
+        grad_out = None
+        if ws is not None:
+            rows = n if self.want_shear else 1   # the velocity gradient is only for the shear stress
+            grad_out = (buf("dsigma"), ws.array("div", n), ws.array("vgrad", rows, (2, 2)),
+                        ws.array("xsph", n if self.want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
+                        ws.array("vol", n))
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
-                                                       self.want_shear, self.want_xsph)
+                                                       self.want_shear, self.want_xsph, out=grad_out)
         ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
                                                                          vgrad, nb)
         p["ax"], p["ay"], p["dsigma"] = ax, ay, dsigma
@@ -259,14 +294,21 @@ class Simulation:
         """Locally isothermal cs and p = cs^2 Sigma, the shear stress, and the gas accelerations:
         hydrodynamic (`leaf_force`, on the `active` rows only if given) plus the bodies' pull.
         Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body)."""
-        b = self.b
-        cs, pressure = isothermal(x, y, b["x"][0], b["y"][0], self.h_over_r ** 2 * self.m_star, sigma)
-        tau = shear_tensor(vgrad, self.nu, sigma) if self.want_shear else np.zeros((1, 3))
+        b, ws, n = self.b, self.ws, x.size
+        cs, pressure = isothermal(x, y, b["x"][0], b["y"][0], self.h_over_r ** 2 * self.m_star, sigma,
+                                  None if ws is None else (ws.array("cs", n), ws.array("pressure", n)))
+        if self.want_shear:
+            tau = shear_tensor(vgrad, self.nu, sigma, self._buffer("tau", n, (3,)))
+        else:
+            tau = np.zeros((1, 3)) if ws is None else ws.array("tau", 1, (3,))
+            tau[:] = 0.0
         vis = self.cfg["viscosity"]
         rows = () if active is None else (active,)
+        out = None if ws is None else (self._field("ax", n), self._field("ay", n), ws.array("vsig", n),
+                                       ws.array("force_scratch", 5 * n).reshape(5, n))
         ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb,
                                   self.want_shear, self.want_bulk, vis["bulk_f"],
-                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"], *rows)
+                                  self.want_mg, vis["mg_alpha"], vis["mg_beta"], *rows, out=out)
         roche = self.roche_radii()
         eps2 = (self.cfg["gravity"]["gas_softening"] * roche) ** 2
         gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
@@ -274,11 +316,19 @@ class Simulation:
 
     def _xsph_velocity(self, xsph, x):
         """The XSPH drift correction x * sum_j ... (eq. 22), or zeros without XSPH."""
+        p = self.p
         if self.want_xsph:
             factor = self.cfg["viscosity"]["xsph_x"]
-            return factor * xsph[:, 0], factor * xsph[:, 1]
-        zeros = np.zeros_like(x)
-        return zeros, zeros
+            if self.ws is None:
+                return factor * xsph[:, 0], factor * xsph[:, 1]
+            return (scale_column(xsph, 0, factor, self._field("xsph_x", x.size)),
+                    scale_column(xsph, 1, factor, self._field("xsph_y", x.size)))
+        if self.ws is None:   # two arrays: p's fields never share memory (removal compacts each in place)
+            return np.zeros_like(x), np.zeros_like(x)
+        xs, ys = self._field("xsph_x", x.size), self._field("xsph_y", x.size)
+        xs[:] = 0.0
+        ys[:] = 0.0
+        return xs, ys
 
     def _check_finite(self):
         """Stop on a non-finite state or derivative: the state (x, y, v, Sigma, h) is checked first,
@@ -395,7 +445,7 @@ class Simulation:
         it = self.cfg["integrator"]
         p = self.p
         dt = particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
-                                it["courant"], it["force"], it["viscous"], self.nu)
+                                it["courant"], it["force"], it["viscous"], self.nu, self._buffer("dt", p["h"].size))
         dt_gas = float(dt.min()) if dt.size else np.inf
         dt_body = self._body_dt_limit()
         dt = it["safety"] * min(dt_gas, dt_body) if np.isfinite(dt_gas) else dt_body
@@ -415,13 +465,21 @@ class Simulation:
             b["x"][k], b["y"][k] = b["x"][0] + float(x), b["y"][0] + float(y)
             b["vx"][k], b["vy"][k] = b["vx"][0] + float(vx), b["vy"][0] + float(vy)
 
-    def _advance_sigma(self, sigma, dsigma, dt):
+    def _advance_sigma(self, sigma, dsigma, dt, out=None):
         """Continuity over dt as Sigma exp(dt dSigma/dt / Sigma) = Sigma exp(-div dt): second order
         like the linear update, and Sigma stays positive for any divergence (an edge particle
-        that loses its neighbours no longer drives Sigma through zero). Summation: unchanged."""
+        that loses its neighbours no longer drives Sigma through zero). Summation: unchanged.
+        out (may be sigma itself): the result's buffer, with the workspace's scratch (the same
+        numpy operations in the same order, so bitwise the expression)."""
         if self.summation:
             return sigma
-        return sigma * np.exp(dt * dsigma / sigma)
+        if out is None:
+            return sigma * np.exp(dt * dsigma / sigma)
+        rate = self.ws.array("continuity", sigma.size)
+        np.multiply(dt, dsigma, out=rate)
+        np.divide(rate, sigma, out=rate)
+        np.exp(rate, out=rate)
+        return np.multiply(sigma, rate, out=out)
 
     def step(self):
         """Advance one global timestep (module docstring), then accrete and apply the boundaries.
@@ -433,11 +491,14 @@ class Simulation:
         dt = self.dt_next
         p, b = self.p, self.b
         half = 0.5 * dt
-        vx_half = axpy(p["vx"], half, p["ax"])
-        vy_half = axpy(p["vy"], half, p["ay"])
-        sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half)
-        p["x"] = drift(p["x"], dt, vx_half, p["xsph_x"])
-        p["y"] = drift(p["y"], dt, vy_half, p["xsph_y"])
+        n = p["x"].size
+        # with the workspace: the kicks, drifts and continuity updates in place (elementwise)
+        place = (lambda key: None) if self.ws is None else (lambda key: p[key])
+        vx_half = axpy(p["vx"], half, p["ax"], place("vx"))
+        vy_half = axpy(p["vy"], half, p["ay"], place("vy"))
+        sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half, place("sigma"))
+        p["x"] = drift(p["x"], dt, vx_half, p["xsph_x"], place("x"))
+        p["y"] = drift(p["y"], dt, vy_half, p["xsph_y"], place("y"))
         free = self.feels_gas
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
@@ -446,17 +507,17 @@ class Simulation:
         self.t += dt
         self._move_fixed_bodies()
         p["vx"], p["vy"], p["sigma"] = vx_half, vy_half, sig_half
-        vx_pred = axpy(vx_half, half, p["ax"])
-        vy_pred = axpy(vy_half, half, p["ay"])
-        sig_pred = self._advance_sigma(sig_half, p["dsigma"], half)
+        vx_pred = axpy(vx_half, half, p["ax"], self._buffer("vx_pred", n))
+        vy_pred = axpy(vy_half, half, p["ay"], self._buffer("vy_pred", n))
+        sig_pred = self._advance_sigma(sig_half, p["dsigma"], half, self._buffer("sig_pred", n))
         # the evaluation reorders p (including vx_half, ... stored in p) and the predictions
         self._evaluate(vx_pred, vy_pred, sig_pred)
         self.updates += self.p["x"].size
         self.evaluations += 1
         p = self.p
-        p["vx"] = axpy(p["vx"], half, p["ax"])
-        p["vy"] = axpy(p["vy"], half, p["ay"])
-        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
+        p["vx"] = axpy(p["vx"], half, p["ax"], place("vx"))
+        p["vy"] = axpy(p["vy"], half, p["ay"], place("vy"))
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, place("sigma"))
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
         self._check_energy()
@@ -723,23 +784,27 @@ class Simulation:
         vel: the gas velocities (vx, vy) at the current time if p[vx, vy] are not (individual
         steps: the half-kicked velocities of the particles in the middle of their step)."""
         p, b = self.p, self.b
+        n = p["x"].size
         vx_now, vy_now = vel if vel is not None else (p["vx"], p["vy"])
-        rx, ry = p["x"] - b["x"][0], p["y"] - b["y"][0]
-        r2 = rx * rx + ry * ry
-        remove = (r2 < self.r_in ** 2) | (r2 > self.r_out ** 2)
-        inner = r2 < self.r_in ** 2
-        if remove.any():
-            self.lost_inner += float(p["m"][inner].sum())
-            self.lost_outer += float(p["m"][remove & ~inner].sum())
+        # code per particle: 0 kept, 1 inside the inner boundary, 2 outside the outer one,
+        # 2 + k accreted by planet k
+        code = self._buffer("removal_code", n, dtype=np.uint8)
+        code = np.empty(n, dtype=np.uint8) if code is None else code
+        index = self._buffer("removal_index", n, dtype=np.int64)
+        index = np.empty(n, dtype=np.int64) if index is None else index
+        removed = boundary_codes(p["x"], p["y"], b["x"][0], b["y"][0], self.r_in ** 2, self.r_out ** 2, code)
+        if removed:
+            self.lost_inner += float(p["m"][indices_of(code, 1, index)].sum())
+            self.lost_outer += float(p["m"][indices_of(code, 2, index)].sum())
         roche = self.roche_radii()
         for k, pl in enumerate(self.planets, start=1):
             if pl["accretion"] == "none":
                 continue
             ra = pl["accretion_radius"] * roche[k]
-            dx, dy = p["x"] - b["x"][k], p["y"] - b["y"][k]
-            hit = (dx * dx + dy * dy < ra * ra) & ~remove
-            if not hit.any():
+            if not mark_within(p["x"], p["y"], b["x"][k], b["y"][k], ra * ra, code, 2 + k):
                 continue
+            removed += 1
+            hit = indices_of(code, 2 + k, index)
             dm = float(p["m"][hit].sum())
             if pl["accretion"] == "growing":
                 mom_x = b["m"][k] * b["vx"][k] + float(np.sum(p["m"][hit] * vx_now[hit]))
@@ -750,17 +815,15 @@ class Simulation:
             self.events["time"].append(self.t)
             self.events["planet"].append(k - 1)
             self.events["mass"].append(dm)
-            remove |= hit
-        if remove.any():
-            keep = ~remove
+        if removed:
+            # in place (stable); also the last evaluation's per-particle values that the next
+            # timestep uses with p[h, ax, ay], so that they stay aligned with the particles
             for key in self.p:
-                self.p[key] = self.p[key][keep]
-            # the last evaluation's per-particle values that the next timestep uses, kept aligned
-            # with the particles (p[h, ax, ay] are compacted above)
+                self.p[key] = compact(self.p[key], code)
             for name in ("_cs", "_div", "_vsig", "n_nb"):
                 a = getattr(self, name, None)
-                if a is not None and a.shape[0] == keep.size:
-                    setattr(self, name, a[keep])
+                if a is not None and a.shape[0] == n:
+                    setattr(self, name, compact(a, code))
 
     # ------------------------------------------------------------------ records
     def elements(self):

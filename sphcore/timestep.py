@@ -13,9 +13,10 @@ from numba import njit, prange
 
 
 @njit(parallel=True, cache=True)
-def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu):
+def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, out=None):
+    """min(dt_cour, dt_force, dt_visc) per particle (module docstring), into out if given."""
     n = h.size
-    dt = np.empty(n)
+    dt = np.empty(n) if out is None else out
     for i in prange(n):
         hi = h[i]
         t_c = c_cour * hi / (cs[i] + hi * abs(div[i]) + vsig[i])

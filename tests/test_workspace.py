@@ -1,0 +1,83 @@
+"""The global step's reusable arrays (sphcore/workspace.py): the step with the workspace gives
+bitwise the results of the allocating code path, and allocates nothing after its first step."""
+import numpy as np
+import pytest
+
+from sphcore.config import validate
+from sphcore.neighbours import hilbert_order, radix_argsort
+from sphcore.simulation import Simulation
+from sphcore.workspace import Workspace
+
+QUIET = dict(log=lambda msg: None)
+
+
+def _user(n=800, **sph):
+    # a fixed Jupiter at 5.2 AU in a 2-9 AU disc: particles are accreted and leave through the
+    # open boundaries from the first steps on
+    return {"name": "ws", "disc": {"n_particles": n, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
+            "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}],
+            "sph": {"n_neighbours": 40, **sph}, "output": {"progress_every": 1.0e9}}
+
+
+@pytest.mark.parametrize("density", ["summation", "continuity"])
+def test_workspace_step_equals_allocating_step(density):
+    """20 global steps with the workspace and without it (every array allocated afresh, the
+    code path of individual steps): the same particles, bitwise, and the same bodies, times
+    and lost mass. Particles are removed along the way (compaction in place)."""
+    runs = []
+    for with_ws in (True, False):
+        sim = Simulation.from_config(validate(_user(density=density)), **QUIET)
+        if not with_ws:
+            sim.ws = None
+        for _ in range(20):
+            sim.step()
+        runs.append(sim)
+    a, b = runs
+    assert a.p["x"].size < 800   # the removal path ran
+    assert a.t == b.t and a.dt_next == b.dt_next
+    assert (a.lost_inner, a.lost_outer) == (b.lost_inner, b.lost_outer)
+    assert set(a.p) == set(b.p)
+    for key in a.p:
+        assert np.array_equal(a.p[key], b.p[key]), key
+    for key in a.b:
+        assert np.array_equal(a.b[key], b.b[key]), key
+
+
+def test_no_buffer_allocated_after_the_first_step():
+    """The workspace allocates its buffers in the first evaluation and step; later steps reuse
+    them (the particle count only falls)."""
+    sim = Simulation.from_config(validate(_user(n=2000)), **QUIET)
+    sim.step()
+    after_first = sim.ws.allocations
+    n0 = sim.p["x"].size
+    for _ in range(15):
+        sim.step()
+    assert sim.p["x"].size < n0
+    assert sim.ws.allocations == after_first
+
+
+def test_workspace_buffers_grow_with_headroom_and_double_buffer():
+    ws = Workspace()
+    a = ws.array("u", 100)
+    assert a.shape == (100,) and ws.allocations == 1
+    assert ws.array("u", 80).base is a.base and ws.allocations == 1   # a smaller view, no allocation
+    ws.array("u", 120)
+    assert ws.allocations == 2 and ws.capacity("u") == 150            # 25 % headroom when grown
+    x = np.arange(10.0)
+    s1 = ws.spare("x", x)
+    s2 = ws.spare("x", s1)
+    assert not np.may_share_memory(s1, s2) and not np.may_share_memory(s1, x)
+    assert np.may_share_memory(ws.spare("x", s2), s1)
+
+
+def test_radix_argsort_is_the_stable_argsort():
+    """With ties (a third of the keys repeated) and the full 32-bit key range."""
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 17, 5000):
+        keys = rng.integers(0, 2 ** 32, n)
+        keys[: n // 3] = keys[n // 3: 2 * (n // 3)]
+        scratch = [np.empty(n, dtype=np.int64) for _ in range(3)]
+        order = radix_argsort(keys.copy(), *scratch, np.empty(2048, dtype=np.int64))
+        assert np.array_equal(order, np.argsort(keys, kind="stable"))
+    x, y = rng.random(3000), rng.random(3000)
+    assert np.array_equal(hilbert_order(x, y, Workspace()), hilbert_order(x, y))
