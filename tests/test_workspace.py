@@ -1,10 +1,13 @@
-"""The global step's reusable arrays (sphcore/workspace.py): the step with the workspace gives
-bitwise the results of the allocating code path, and allocates nothing after its first step."""
+"""The state the step loop carries between steps. The global step's reusable arrays
+(sphcore/workspace.py): the step with the workspace gives bitwise the results of the allocating
+code path, and allocates nothing after its first step. The last evaluation's per-particle
+values stay aligned with the particles when particles are removed."""
 import numpy as np
 import pytest
 
 from sphcore.config import validate
 from sphcore.neighbours import hilbert_order, radix_argsort
+from sphcore.pointwise import isothermal
 from sphcore.simulation import Simulation
 from sphcore.workspace import Workspace
 
@@ -81,3 +84,25 @@ def test_radix_argsort_is_the_stable_argsort():
         assert np.array_equal(order, np.argsort(keys, kind="stable"))
     x, y = rng.random(3000), rng.random(3000)
     assert np.array_equal(hilbert_order(x, y, Workspace()), hilbert_order(x, y))
+
+
+def test_removal_keeps_evaluation_values_aligned():
+    """The next timestep uses c_s, div and v_sig of the last evaluation with p[h, ax, ay]; after
+    particles are removed (here three inside the inner boundary, one near the start of the
+    arrays) they must still belong to the same particles. c_s depends on the position only,
+    so it is checked exactly against a recomputation for the particles that are left."""
+    sim = Simulation.from_config(validate(_user(n=600)), **QUIET)
+    sim.step()
+    p, b = sim.p, sim.b
+    n = p["x"].size
+    gone = [3, n // 2, n - 1]
+    for i in gone:
+        p["x"][i], p["y"][i] = 0.5 * sim.r_in, 0.0
+    div_before = np.delete(sim._div, gone)
+    sim._remove_particles()
+    assert sim.p["x"].size == n - 3
+    cs_now, _ = isothermal(sim.p["x"], sim.p["y"], b["x"][0], b["y"][0], sim.h_over_r ** 2 * sim.m_star, sim.p["sigma"])
+    assert np.array_equal(sim._cs, cs_now)
+    assert np.array_equal(sim._div, div_before)
+    assert sim._vsig.shape == sim.n_nb.shape == (n - 3,)
+    assert np.isfinite(sim._timestep())
