@@ -1,0 +1,65 @@
+"""A/B timing of the full step of two or more source trees, alternated step by step in one process.
+
+    NUMBA_NUM_THREADS=1 python benchmarks/ab_step.py TREE_A TREE_B [TREE_A ...] [--n 100000]
+                                                     [--steps 30] [--individual]
+
+Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../base HEAD~1`);
+its `sphcore/` is copied to a temporary package `sphcore_<k>` and imported side by side (numba
+compiles each copy once, into the temporary directory). Every tree gets the reference disc of
+params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --steps timed
+steps, the trees taking turns step by step so that they see the same machine load. Naming a
+tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
+of each, its ratio to the first, and whether its particle state is bitwise the first's.
+"""
+import argparse
+import importlib
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("trees", nargs="+", help="checkouts of the repository to compare")
+    ap.add_argument("--n", type=int, default=100000)
+    ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--individual", action="store_true", help="individual timesteps (one cycle per step)")
+    a = ap.parse_args()
+    import numpy as np
+    import yaml
+    for tree in a.trees:
+        if not (Path(tree) / "sphcore" / "simulation.py").is_file():
+            ap.error(f"{tree}: no sphcore/simulation.py there")
+    tmp = Path(tempfile.mkdtemp(prefix="ab_step_"))
+    sys.path.insert(0, str(tmp))
+    cfg = yaml.safe_load(open(Path(a.trees[0]) / "params" / "reference.yaml"))
+    cfg["disc"]["n_particles"] = a.n
+    if a.individual:
+        cfg.setdefault("integrator", {}).update(individual=True, max_levels=8)
+    sims = []
+    for k, tree in enumerate(a.trees):
+        shutil.copytree(Path(tree) / "sphcore", tmp / f"sphcore_{k}", ignore=shutil.ignore_patterns("__pycache__"))
+        config = importlib.import_module(f"sphcore_{k}.config")
+        simulation = importlib.import_module(f"sphcore_{k}.simulation")
+        sim = simulation.Simulation.from_config(config.validate(cfg), log=lambda m: None)
+        sim.step()
+        sim.step()
+        sims.append(sim)
+    wall = [0.0] * len(sims)
+    for _ in range(a.steps):
+        for k, sim in enumerate(sims):
+            t0 = time.perf_counter()
+            sim.step()
+            wall[k] += time.perf_counter() - t0
+    ref = sims[0].p
+    for k, tree in enumerate(a.trees):
+        same = set(sims[k].p) == set(ref) and all(np.array_equal(sims[k].p[q], ref[q]) for q in ref)
+        print(f"{tree}: {1e3 * wall[k] / a.steps:.1f} ms/step wall, ratio to the first {wall[k] / wall[0]:.3f}, "
+              f"state bitwise the first's: {same}")
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
