@@ -6,7 +6,8 @@ Global stepping writes every array into the run's Workspace (sphcore/workspace.p
 reused from step to step, the particle fields double-buffered); individual timesteps allocate
 their outputs and temporaries afresh (numpy arrays and numba's NRT arrays; numba allocates
 through CPython's allocator, so tracemalloc sees both). Per step, for global and for
-individual timesteps (one cycle):
+individual timesteps (one cycle), and for global stepping with the planet free (the migration
+runs: the gas-on-body sums add a few partial-sum arrays of N/4096 rows):
 
   - workspace_allocations: Workspace buffers allocated or grown (global stepping only);
   - nrt_allocations: NRT allocations counted by NUMBA_NRT_STATS: arrays allocated inside
@@ -35,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
 
-def _sim(n, individual):
+def _sim(n, individual, free=False):
     import yaml
 
     from sphcore.config import validate
@@ -43,6 +44,8 @@ def _sim(n, individual):
     cfg = yaml.safe_load(open(_util.ROOT / "params" / "reference.yaml"))
     cfg["disc"]["n_particles"] = n
     cfg.setdefault("integrator", {}).update(individual=individual, max_levels=8)
+    if free:   # the migration setup: the planet (and so the star) feel the gas
+        cfg["planets"][0].update(orbit="free", accretion="growing")
     return Simulation.from_config(validate(cfg), log=lambda m: None)
 
 
@@ -120,8 +123,9 @@ def worker(a):
 
     from numba.core.runtime import rtsys
     rows = []
-    for individual in (False, True):
-        sim = _sim(a.n, individual)
+    for mode in ("global", "global_free_planet", "individual"):
+        individual = mode == "individual"
+        sim = _sim(a.n, individual, free=mode == "global_free_planet")
         for _ in range(2):
             sim.step()
         n = int(sim.p["x"].size)
@@ -149,7 +153,7 @@ def worker(a):
         trans = sum(transient) / len(transient)
         numpy_arrays = trans / (8.0 * n)
         cost_ms = 1e-3 * (small * n_nrt + overhead * numpy_arrays)
-        rows.append({"mode": "individual" if individual else "global", "n": n, "steps": a.steps,
+        rows.append({"mode": mode, "n": n, "steps": a.steps,
                      "cpu_ms_step": step_ms, "workspace_allocations": ws_per_step, "nrt_allocations": n_nrt,
                      "nrt_per_array_argument": per_arg, "transient_bytes_step": trans,
                      "transient_bytes_per_particle": trans / n, "transient_arrays_of_n": numpy_arrays,
