@@ -14,6 +14,15 @@ def count_nonfinite(a):
     return bad
 
 
+@njit(parallel=True, cache=True)
+def count_nonfinite_where(a, cond):
+    """Number of NaN or inf values of a where cond (as np.sum(~np.isfinite(a[cond])))."""
+    bad = 0
+    for i in prange(a.size):
+        bad += 1 if cond[i] and not math.isfinite(a[i]) else 0
+    return bad
+
+
 @njit(cache=True)
 def first_nonfinite(a):
     """Index of the first NaN or inf in the 1-D array a, or -1 (as np.argmax(~np.isfinite(a)))."""

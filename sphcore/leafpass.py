@@ -129,14 +129,18 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
 
 
 @njit(cache=True)
-def walked_leaves(active, cstart, cleaf, leaf_size):
+def walked_leaves(active, cstart, cleaf, leaf_size, out=None):
     """uint8 per leaf: the leaves that are candidates of a leaf holding an active particle (from
     a walk of those leaves, `leaf_candidates(..., leaves=)`): every particle that an active
     particle's sums can reach lies in one of them, so a second walk of these leaves gives the
-    candidates of every row the passes evaluate for the active particles."""
+    candidates of every row the passes evaluate for the active particles. out: a uint8 buffer
+    (n_leaf) to use instead of a new array."""
     n = active.size
     n_leaf = cstart.size - 1
-    out = np.zeros(n_leaf, dtype=np.uint8)
+    if out is None:
+        out = np.zeros(n_leaf, dtype=np.uint8)
+    else:
+        out[:] = 0
     for leaf in range(n_leaf):
         for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
             if active[i]:
@@ -146,12 +150,21 @@ def walked_leaves(active, cstart, cleaf, leaf_size):
     return out
 
 
-def active_leaves(active, leaf_size):
-    """uint8 per leaf: does the leaf hold an active particle?"""
-    n_leaf = max(1, (active.size + leaf_size - 1) // leaf_size)
-    pad = np.zeros(n_leaf * leaf_size, dtype=np.uint8)
-    pad[:active.size] = active
-    return pad.reshape(n_leaf, leaf_size).max(axis=1)
+@njit(cache=True)
+def active_leaves(active, leaf_size, out=None):
+    """uint8 per leaf: does the leaf hold an active particle? (into out, n_leaf, if given)"""
+    n = active.size
+    n_leaf = max(1, (n + leaf_size - 1) // leaf_size)
+    if out is None:
+        out = np.empty(n_leaf, dtype=np.uint8)
+    for leaf in range(n_leaf):
+        hit = 0
+        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+            if active[i]:
+                hit = 1
+                break
+        out[leaf] = hit
+    return out
 
 
 @njit(cache=True)

@@ -130,3 +130,26 @@ def indices_of(code, value, out):
             out[k] = i
             k += 1
     return out[:k]
+
+
+@njit(parallel=True, cache=True)
+def zero_unless(cond, a):
+    """a[i] = 0 where not cond[i], in place (np.where(cond, a, 0.0) into a)."""
+    for i in prange(a.size):
+        if not cond[i]:
+            a[i] = 0.0
+    return a
+
+
+@njit(cache=True)
+def masked_min(a, cond):
+    """min of a over cond (NaN if one of them is NaN, as np.min of a[cond]; inf if none)."""
+    best = np.inf
+    for i in range(a.size):
+        if cond[i]:
+            v = a[i]
+            if v != v:
+                return v
+            if v < best:
+                best = v
+    return best

@@ -18,11 +18,13 @@ with power-of-two steps dt_max / 2^k; one `step()` is then one cycle dt_max betw
 synchronisation points (outputs, checkpoints and the energy check happen only there). The
 default, global stepping, is a separate code path and unchanged.
 
-Memory (global stepping): every array the step writes is a buffer of the run's `Workspace`
-(`self.ws`), reused from step to step, the particle fields double-buffered for the Hilbert
-reordering; the kicks, drifts and continuity updates are made in place, and removed particles
-are compacted in place. So a step allocates no array that grows with N (`benchmarks/allocation.py`
-counts what is left). Individual steps allocate their arrays afresh (`self.ws` is None).
+Memory: every array a step (or an individual-step cycle) writes is a buffer of the run's
+`Workspace` (`self.ws`), reused from step to step, the particle fields double-buffered for the
+Hilbert reordering; the kicks, drifts, continuity updates and the merges of the active rows are
+made in place, and removed particles are compacted in place. So a step allocates no array after
+the first steps (`benchmarks/allocation.py` counts what is left; the rare wake-up of individual
+steps allocates a few arrays). With `self.ws = None` the same code allocates every array afresh
+(the reference of `tests/test_workspace.py`).
 
 Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
 nothing. As soon as one planet is free, the star is integrated too: an inertial frame in which
@@ -39,14 +41,14 @@ import numpy as np
 import xarray as xr
 
 from . import analytic, config as config_mod, diagnostics, initial, io, units
-from .checks import count_nonfinite, first_nonfinite, first_nonpositive, max_energy_ratio
+from .checks import count_nonfinite, count_nonfinite_where, first_nonfinite, first_nonpositive, max_energy_ratio
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
-                       leaf_neighbours, reuse_candidates, walked_leaves)
+                       leaf_neighbours, reuse_candidates, tree_size, walked_leaves)
 from .neighbours import LEAF, hilbert_order
 from .pointwise import (axpy, boundary_codes, compact, drift, gathered, indices_of, isothermal, mark_within,
-                        scale_column, smoothing_length)
+                        masked_min, scale_column, smoothing_length, zero_unless)
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
                        particle_timesteps, rungs_for)
 from .workspace import Workspace
@@ -72,8 +74,8 @@ class Simulation:
         self.dt_next = 0.0
         self.updates = 0          # particle updates (force evaluations + closing kicks) so far
         self.individual = cfg["integrator"]["individual"]
-        # the step's reusable arrays (module docstring); None: allocate afresh (individual steps)
-        self.ws = None if self.individual else Workspace()
+        # the step's reusable arrays (module docstring); None: allocate afresh
+        self.ws = Workspace()
         self.body_rung = 0        # individual steps: rung of the free bodies in the current cycle
         self.woken = 0            # individual steps: particles woken by a faster neighbour so far
         self.evaluations = 0      # force evaluations (global: one per step; individual: one per substep)
@@ -290,10 +292,11 @@ class Simulation:
         self._check_finite()
         return vx, vy, sigma
 
-    def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, nb, active=None):
+    def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, nb, active=None, into=None):
         """Locally isothermal cs and p = cs^2 Sigma, the shear stress, and the gas accelerations:
         hydrodynamic (`leaf_force`, on the `active` rows only if given) plus the bodies' pull.
-        Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body)."""
+        Returns ax, ay, vsig, cs, pressure, tau, roche radii, eps2 (softening^2 per body). With
+        the workspace, ax and ay go into `into` (two arrays), by default p's own."""
         b, ws, n = self.b, self.ws, x.size
         cs, pressure = isothermal(x, y, b["x"][0], b["y"][0], self.h_over_r ** 2 * self.m_star, sigma,
                                   None if ws is None else (ws.array("cs", n), ws.array("pressure", n)))
@@ -304,7 +307,9 @@ class Simulation:
             tau[:] = 0.0
         vis = self.cfg["viscosity"]
         rows = () if active is None else (active,)
-        out = None if ws is None else (self._field("ax", n), self._field("ay", n), ws.array("vsig", n),
+        if ws is not None and into is None:
+            into = (self._field("ax", n), self._field("ay", n))
+        out = None if ws is None else (into[0], into[1], ws.array("vsig", n),
                                        ws.array("force_scratch", 5 * n).reshape(5, n))
         ax, ay, vsig = leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb,
                                   self.want_shear, self.want_bulk, vis["bulk_f"],
@@ -314,18 +319,19 @@ class Simulation:
         gas_accel_from_bodies(x, y, b["x"], b["y"], b["m"], eps2, ax, ay)
         return ax, ay, vsig, cs, pressure, tau, roche, eps2
 
-    def _xsph_velocity(self, xsph, x):
-        """The XSPH drift correction x * sum_j ... (eq. 22), or zeros without XSPH."""
-        p = self.p
+    def _xsph_velocity(self, xsph, x, into=None):
+        """The XSPH drift correction x * sum_j ... (eq. 22), or zeros without XSPH. With the
+        workspace, into `into` (two arrays), by default p's own."""
+        if self.ws is not None and into is None:
+            into = (self._field("xsph_x", x.size), self._field("xsph_y", x.size))
         if self.want_xsph:
             factor = self.cfg["viscosity"]["xsph_x"]
             if self.ws is None:
                 return factor * xsph[:, 0], factor * xsph[:, 1]
-            return (scale_column(xsph, 0, factor, self._field("xsph_x", x.size)),
-                    scale_column(xsph, 1, factor, self._field("xsph_y", x.size)))
+            return scale_column(xsph, 0, factor, into[0]), scale_column(xsph, 1, factor, into[1])
         if self.ws is None:   # two arrays: p's fields never share memory (removal compacts each in place)
             return np.zeros_like(x), np.zeros_like(x)
-        xs, ys = self._field("xsph_x", x.size), self._field("xsph_y", x.size)
+        xs, ys = into
         xs[:] = 0.0
         ys[:] = 0.0
         return xs, ys
@@ -475,7 +481,7 @@ class Simulation:
             return sigma
         if out is None:
             return sigma * np.exp(dt * dsigma / sigma)
-        rate = self.ws.array("continuity", sigma.size)
+        rate = self._tmp("continuity", sigma.size)
         np.multiply(dt, dsigma, out=rate)
         np.divide(rate, sigma, out=rate)
         np.exp(rate, out=rate)
@@ -532,9 +538,14 @@ class Simulation:
         """safety * (per-particle limit) from the last evaluation, and safety * the free bodies' limit."""
         it = self.cfg["integrator"]
         p = self.p
-        dt = it["safety"] * particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
-                                               it["courant"], it["force"], it["viscous"], self.nu)
+        dt = particle_timesteps(p["h"], p["ax"], p["ay"], self._cs, self._div, self._vsig,
+                                it["courant"], it["force"], it["viscous"], self.nu, self._tmp("dt", p["h"].size))
+        np.multiply(it["safety"], dt, out=dt)
         return dt, it["safety"] * self._body_dt_limit()
+
+    def _tmp(self, name, n, dtype=np.float64):
+        """Scratch array `name` of n elements: the workspace buffer, or a new array without one."""
+        return np.empty(n, dtype=dtype) if self.ws is None else self.ws.array(name, n, dtype=dtype)
 
     def _check_dt_floor(self, dt):
         floor = units.years_to_code(self.cfg["integrator"]["dt_floor"])
@@ -547,16 +558,41 @@ class Simulation:
         length dt_next = dt_max (`timestep.choose_dt_max`), every particle's rung k (step
         dt_max / 2^k <= its limit), raised to within WAKE_LEVELS of the fastest rung among its
         candidate neighbours, and the free bodies' rung."""
-        p = self.p
+        p, ws = self.p, self.ws
         dt, dt_body = self._dt_limits()
-        allv = np.append(dt, dt_body) if np.isfinite(dt_body) else dt
+        n = dt.size
+        allv = dt
+        if np.isfinite(dt_body):
+            allv = self._tmp("dt_all", n + 1)
+            allv[:n] = dt
+            allv[n] = dt_body
         self._check_dt_floor(float(allv.min()))
-        dt_max = choose_dt_max(allv, self.cfg["integrator"]["max_levels"])
-        rung = rungs_for(dt, dt_max)
+        dt_max = choose_dt_max(allv, self.cfg["integrator"]["max_levels"], ws=ws)
+        rung = rungs_for(dt, dt_max, ws)
         cstart, cleaf = self._terms_input[11][:2]
-        p["rung"] = np.maximum(rung, neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS))
+        floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS, self._tmp("rung_floor", n, np.int64),
+                                     self._tmp("rung_lmax", cstart.size, np.int64))
+        new = self._rung_field(n)
+        p["rung"] = np.maximum(rung, floor, out=new)
         self.body_rung = int(rungs_for(np.array([dt_body]), dt_max)[0]) if np.isfinite(dt_body) else 0
         self.dt_next = dt_max
+
+    def _rung_field(self, n):
+        """An int64 array for p["rung"]'s next value that does not overlap the current one."""
+        if self.ws is None:
+            return np.empty(n, dtype=np.int64)
+        cur = self.p.get("rung")
+        return self.ws.spare("rung", cur) if cur is not None and cur.size == n else \
+            self.ws.array("new_rung", n, dtype=np.int64)
+
+    def _int_field(self, key, n):
+        """An int64 array for the step-bookkeeping field p[key] (t0, t1) of this cycle."""
+        return np.empty(n, dtype=np.int64) if self.ws is None else self.ws.array("cycle_" + key, n, dtype=np.int64)
+
+    def _kick(self, v, half, a):
+        """v += half * a in place (half an array: the same operations as v + half * a)."""
+        kick = np.multiply(half, a, out=self._tmp("kick", v.size))
+        return np.add(v, kick, out=v)
 
     def _step_block(self):
         """One cycle of hierarchical (power-of-two) individual timesteps, t -> t + dt_max.
@@ -576,32 +612,40 @@ class Simulation:
         floor rung, and its half kick is corrected to the shortened step. Accretion and the
         open boundaries are applied at every substep. At the end of the cycle all particles
         are synchronised (all active in the last substep: v, Sigma, a as in global stepping),
-        and the rungs of the next cycle are assigned.
+        and the rungs of the next cycle are assigned. The arrays are the workspace's buffers
+        and the updates are made in place (the same numpy operations as the expressions in
+        the comments, so bitwise the same).
         """
         p, b = self.p, self.b
         full_ticks = 1 << TICK_BITS
         dt_max = self.dt_next
         tick = math.ldexp(dt_max, -TICK_BITS)
         t_start = self.t
-        length = np.left_shift(np.int64(1), TICK_BITS - p["rung"])
-        p["t0"] = np.zeros(p["x"].size, dtype=np.int64)
-        p["t1"] = length
-        half = 0.5 * tick * length
-        p["vx"] = p["vx"] + half * p["ax"]
-        p["vy"] = p["vy"] + half * p["ay"]
-        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half)
+        n = p["x"].size
+        # length = 2^(TICK_BITS - rung); t0 = 0, t1 = length; half = tick length / 2
+        length = np.subtract(TICK_BITS, p["rung"], out=self._tmp("length", n, np.int64))
+        np.left_shift(1, length, out=length)
+        p["t0"] = self._int_field("t0", n)
+        p["t0"][:] = 0
+        p["t1"] = self._int_field("t1", n)
+        p["t1"][:] = length
+        half = np.multiply(0.5 * tick, length, out=self._tmp("half", n))
+        self._kick(p["vx"], half, p["ax"])
+        self._kick(p["vy"], half, p["ay"])
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, self._place_sigma(p["sigma"]))
         free = self.feels_gas
         body_len = 1 << (TICK_BITS - self.body_rung)
         tnow = 0
         while True:
             p = self.p
+            n = p["x"].size
             t_next = int(p["t1"].min())
             if free.any():
                 t_next = min(t_next, (tnow // body_len + 1) * body_len)
             dt_sub = (t_next - tnow) * tick
             bh = 0.5 * dt_sub
-            p["x"] = p["x"] + dt_sub * (p["vx"] + p["xsph_x"])
-            p["y"] = p["y"] + dt_sub * (p["vy"] + p["xsph_y"])
+            drift(p["x"], dt_sub, p["vx"], p["xsph_x"], p["x"])   # x + dt (v + XSPH), in place
+            drift(p["y"], dt_sub, p["vy"], p["xsph_y"], p["y"])
             b["vx"][free] += bh * b["ax"][free]
             b["vy"][free] += bh * b["ay"][free]
             b["x"][free] += dt_sub * b["vx"][free]
@@ -609,30 +653,43 @@ class Simulation:
             tnow = t_next
             self.t = t_start + dt_max if tnow == full_ticks else t_start + tnow * tick
             self._move_fixed_bodies()
-            # velocities and Sigma at the current time: offset from the middle of each step
-            tau = (tnow - 0.5 * (p["t0"] + p["t1"])) * tick
-            vx_pred = p["vx"] + tau * p["ax"]
-            vy_pred = p["vy"] + tau * p["ay"]
-            sig_pred = self._advance_sigma(p["sigma"], p["dsigma"], tau)
-            active = p["t1"] == tnow
+            # velocities and Sigma at the current time: offset from the middle of each step,
+            # tau = (tnow - (t0 + t1) / 2) tick; v_pred = v + tau a
+            mid = np.add(p["t0"], p["t1"], out=self._tmp("mid", n, np.int64))
+            tau = np.multiply(0.5, mid, out=self._tmp("time_offset", n))
+            np.subtract(tnow, tau, out=tau)
+            np.multiply(tau, tick, out=tau)
+            vx_pred = np.multiply(tau, p["ax"], out=self._tmp("vx_pred", n))
+            np.add(p["vx"], vx_pred, out=vx_pred)
+            vy_pred = np.multiply(tau, p["ay"], out=self._tmp("vy_pred", n))
+            np.add(p["vy"], vy_pred, out=vy_pred)
+            sig_pred = self._advance_sigma(p["sigma"], p["dsigma"], tau, self._tmp("sig_pred", n))
+            active = np.equal(p["t1"], tnow, out=self._tmp("active", n, np.bool_))
             vx_pred, vy_pred, active = self._evaluate_block(vx_pred, vy_pred, sig_pred, active)
             p = self.p
+            n = p["x"].size
             n_active = int(np.count_nonzero(active))
             self.updates += n_active
             self.evaluations += 1
-            half = np.where(active, 0.5 * tick * (p["t1"] - p["t0"]), 0.0)
-            p["vx"] = p["vx"] + half * p["ax"]
-            p["vy"] = p["vy"] + half * p["ay"]
-            if not self.summation:
-                p["sigma"] = np.where(active, self._advance_sigma(p["sigma"], p["dsigma"], half), p["sigma"])
+            # closing half kick of the active: half = where(active, tick (t1 - t0) / 2, 0)
+            span = np.subtract(p["t1"], p["t0"], out=self._tmp("mid", n, np.int64))
+            half = np.multiply(0.5 * tick, span, out=self._tmp("half", n))
+            zero_unless(active, half)
+            self._kick(p["vx"], half, p["ax"])
+            self._kick(p["vy"], half, p["ay"])
+            if not self.summation:   # sigma = where(active, advance(sigma, half), sigma)
+                np.copyto(p["sigma"], self._advance_sigma(p["sigma"], p["dsigma"], half, self._tmp("sig_adv", n)),
+                          where=active)
             b["vx"][free] += bh * b["ax"][free]
             b["vy"][free] += bh * b["ay"][free]
             if tnow == full_ticks:
                 break
             if n_active:
                 self._new_rungs(tnow, active)
-            vel = (np.where(active, p["vx"], vx_pred), np.where(active, p["vy"], vy_pred))
-            self._remove_particles(vel)
+            # the velocities now: the active ones are synchronised, the others predicted
+            np.copyto(vx_pred, p["vx"], where=active)
+            np.copyto(vy_pred, p["vy"], where=active)
+            self._remove_particles((vx_pred, vy_pred))
             if self.p["x"].size == 0:
                 raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
         p = self.p
@@ -644,32 +701,49 @@ class Simulation:
             raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
         self._assign_rungs()
 
+    def _place_sigma(self, sigma):
+        """Where the continuity update of p["sigma"] goes: in place with a workspace, else new."""
+        return None if self.ws is None else sigma
+
     def _new_rungs(self, tnow, active):
         """Rungs, step ends and opening half kicks of the particles active at tick tnow, then the
         wake-up of inactive particles whose neighbours became too fast (`_step_block`)."""
         p = self.p
+        n = p["x"].size
         tick = math.ldexp(self.dt_next, -TICK_BITS)
         dt, _ = self._dt_limits()
-        dt_act = dt[active]
-        self._check_dt_floor(float(dt_act.min()))
-        rung = p["rung"].copy()
+        self._check_dt_floor(masked_min(dt, active))
+        rung = self._rung_field(n)
+        rung[:] = p["rung"]
         k_sync = TICK_BITS - ((tnow & -tnow).bit_length() - 1)   # slowest rung with a step starting now
-        rung[active] = np.maximum(rungs_for(dt_act, self.dt_next), k_sync)
+        # rung[active] = max(rungs_for(dt[active]), k_sync)
+        k = rungs_for(dt, self.dt_next, self.ws)
+        np.maximum(k, k_sync, out=k)
+        np.copyto(rung, k, where=active)
         cstart, cleaf = self._terms_input[11][:2]
-        floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS)
-        rung[active] = np.maximum(rung[active], np.minimum(floor[active], TICK_BITS))
-        length = np.left_shift(np.int64(1), TICK_BITS - rung)
-        p["t0"] = np.where(active, tnow, p["t0"])
-        p["t1"] = np.where(active, tnow + length, p["t1"])
-        half = np.where(active, 0.5 * tick * length, 0.0)
-        p["vx"] = p["vx"] + half * p["ax"]
-        p["vy"] = p["vy"] + half * p["ay"]
+        floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS, self._tmp("rung_floor", n, np.int64),
+                                     self._tmp("rung_lmax", cstart.size, np.int64))
+        # rung[active] = max(rung, min(floor, TICK_BITS))[active]
+        np.minimum(floor, TICK_BITS, out=floor)
+        np.copyto(rung, np.maximum(rung, floor, out=floor), where=active)
+        length = np.subtract(TICK_BITS, rung, out=self._tmp("length", n, np.int64))
+        np.left_shift(1, length, out=length)
+        np.copyto(p["t0"], tnow, where=active)
+        np.copyto(p["t1"], np.add(length, tnow, out=self._tmp("t1_new", n, np.int64)), where=active)
+        half = np.multiply(0.5 * tick, length, out=self._tmp("half", n))
+        zero_unless(active, half)
+        self._kick(p["vx"], half, p["ax"])
+        self._kick(p["vy"], half, p["ay"])
         if not self.summation:
-            p["sigma"] = np.where(active, self._advance_sigma(p["sigma"], p["dsigma"], half), p["sigma"])
+            np.copyto(p["sigma"], self._advance_sigma(p["sigma"], p["dsigma"], half, self._tmp("sig_adv", n)),
+                      where=active)
         # wake-up: the active particles' new rungs raise the floor of their inactive neighbours
-        floor = np.minimum(neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS), TICK_BITS)
-        wake = ~active & (floor > rung)
-        if wake.any():
+        floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, WAKE_LEVELS, self._tmp("rung_floor", n, np.int64),
+                                     self._tmp("rung_lmax", cstart.size, np.int64))
+        np.minimum(floor, TICK_BITS, out=floor)
+        wake = np.greater(floor, rung, out=self._tmp("wake", n, np.bool_))
+        np.logical_and(wake, np.logical_not(active, out=self._tmp("inactive", n, np.bool_)), out=wake)
+        if wake.any():   # rare (hundreds of particles in a run): the arrays of the woken are new
             flen = np.left_shift(np.int64(1), TICK_BITS - floor)
             t1_new = (tnow // flen + 1) * flen
             wake &= t1_new < p["t1"]
@@ -699,7 +773,7 @@ class Simulation:
         all are active (a synchronisation point), so the order is fixed inside a cycle.
         Returns (vx, vy, active) in the current order.
         """
-        p = self.p
+        p, ws = self.p, self.ws
         if not active.any():   # a substep of the free bodies only: their accelerations
             self._body_accel(p["x"], p["y"], p["m"], self.roche_radii())
             return vx, vy, active
@@ -708,54 +782,73 @@ class Simulation:
             vx, vy, sigma = self._reorder_with(vx, vy, sigma)
         act8 = active.view(np.uint8)
         x, y, m = p["x"], p["y"], p["m"]
-        h = self._smoothing_length(m, sigma)
+        n = x.size
+        # the new values of p's fields: into their own arrays at a synchronisation point (all
+        # rows are new), else into scratch that is merged into them for the active rows
+        into = (lambda key: self._field(key, n)) if full and ws is not None else (lambda key: self._tmp("blk_" + key, n))
+        h = self._smoothing_length(m, sigma, self._tmp("h_first", n) if self.summation or ws is None
+                                   else self._field("h", n))
         if self.summation:
             cand = self._block_candidates(act8, x, y, h, full, SLACK)
             # Sigma of the neighbours of active particles, with a margin for the growth of h
-            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0 + SLACK)
-            sig_new = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand, need), need)
-            sigma = sig_new if full else np.where(need.view(np.bool_), sig_new, sigma)
+            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0 + SLACK,
+                                                     self._tmp("need", n, np.uint8))
+            sig_new = leaf_density(x, y, m, h, *leaf_neighbours(x, y, h, cand, need, ws), need,
+                                   out=into("sigma") if full else self._tmp("sig_new", n))
+            if full:
+                sigma = sig_new
+            else:   # sigma = where(need, sig_new, sigma), in sigma's array (p["sigma"] in summation)
+                np.copyto(sigma, sig_new, where=need.view(np.bool_))
             h_old = h
-            h = self._smoothing_length(m, sigma)
+            h = self._smoothing_length(m, sigma, self._field("h", n) if ws is not None else None)
             cand_walk = cand[0]
-            cand = reuse_candidates(cand, x, y, h_old, h, SLACK)
+            cand = reuse_candidates(cand, x, y, h_old, h, SLACK, ws)
             if not full and cand[0] is not cand_walk:   # h grew by more than SLACK: new walk
-                need = needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
+                need = needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0, self._tmp("need", n, np.uint8))
             p["sigma"] = sigma
         else:
             cand = self._block_candidates(act8, x, y, h, full, 0.0)
-            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0)
+            need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0, self._tmp("need", n, np.uint8))
         p["h"] = h
-        nb = leaf_neighbours(x, y, h, cand, need)   # rows need: those of both passes
+        nb = leaf_neighbours(x, y, h, cand, need, ws)   # rows need: those of both passes
+        grad_out = None
+        if ws is not None:
+            grad_out = (into("dsigma"), ws.array("div", n), ws.array("vgrad", n if self.want_shear else 1, (2, 2)),
+                        ws.array("xsph", n if self.want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
+                        ws.array("vol", n))
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
-                                                       self.want_shear, self.want_xsph, need)
+                                                       self.want_shear, self.want_xsph, need, out=grad_out)
         if not full:   # rows outside the support still enter the branch-free force sums (times 0)
-            div = np.where(need.view(np.bool_), div, 0.0)
+            zero_unless(need, div)
         self.gradient_rows += int(np.count_nonzero(need))
-        ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
-                                                                         vgrad, nb, act8)
-        xs, ys = self._xsph_velocity(xsph, x)
+        ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(
+            x, y, vx, vy, m, sigma, h, div, vgrad, nb, act8,
+            into=None if ws is None else (into("ax"), into("ay")))
+        xs, ys = self._xsph_velocity(xsph, x, into=None if ws is None else (into("xsph_x"), into("xsph_y")))
         if full:
             p["ax"], p["ay"], p["dsigma"], p["xsph_x"], p["xsph_y"] = ax, ay, dsigma, xs, ys
-        else:
+        else:   # p[key] = where(active, new, p[key])
             for key, new in (("ax", ax), ("ay", ay), ("dsigma", dsigma), ("xsph_x", xs), ("xsph_y", ys)):
-                p[key] = np.where(active, new, p[key])
+                np.copyto(p[key], new, where=active)
         self._body_accel(x, y, m, roche)
         self._cs, self._div, self._vsig, self.n_nb = cs, div, vsig, n_nb
         self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph)
         self._check_finite_block(active)
         return vx, vy, active
 
-    @staticmethod
-    def _block_candidates(act8, x, y, h, full, slack):
+    def _block_candidates(self, act8, x, y, h, full, slack):
         """`leaf_candidates` for an individual-step evaluation: every leaf at a synchronisation
         point; else only the leaves within reach of a leaf with an active particle (a walk of the
         active leaves gives them, a second walk their candidates), which hold every row the
         passes evaluate for the active particles and every neighbour whose wake-up they decide."""
+        ws = self.ws
         if full:
-            return leaf_candidates(x, y, h, slack)
-        first = leaf_candidates(x, y, h, slack, active_leaves(act8, LEAF))
-        return leaf_candidates(x, y, h, slack, walked_leaves(act8, first[0], first[1], LEAF))
+            return leaf_candidates(x, y, h, slack, ws=ws)
+        n_leaf = tree_size(x.size)[0]
+        first = leaf_candidates(x, y, h, slack, active_leaves(act8, LEAF, self._tmp("leaves_active", n_leaf, np.uint8)),
+                                ws=ws)
+        walked = walked_leaves(act8, first[0], first[1], LEAF, self._tmp("leaves_walked", n_leaf, np.uint8))
+        return leaf_candidates(x, y, h, slack, walked, ws=ws)
 
     def _body_accel(self, x, y, m, roche):
         """b[ax, ay]: the bodies' mutual gravity and, for those that feel it, the gas (as `_evaluate`)."""
@@ -770,12 +863,12 @@ class Simulation:
         """`_check_finite` on the rows updated now (the state of all, the derivatives of the active)."""
         p = self.p
         for name in ("x", "y", "vx", "vy", "sigma", "h"):
-            if not np.all(np.isfinite(p[name])):
+            if count_nonfinite(p[name]):
                 return self._check_finite()
         for name in ("dsigma", "ax", "ay", "xsph_x", "xsph_y"):
-            if not np.all(np.isfinite(p[name][active])):
+            if count_nonfinite_where(p[name], active):
                 return self._check_finite()
-        if (p["sigma"] <= 0).any() or not all(np.all(np.isfinite(self.b[k])) for k in ("ax", "ay", "x", "y")):
+        if first_nonpositive(p["sigma"]) >= 0 or not all(np.all(np.isfinite(self.b[k])) for k in ("ax", "ay", "x", "y")):
             return self._check_finite()
 
     def _remove_particles(self, vel=None):

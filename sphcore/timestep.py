@@ -36,45 +36,87 @@ TICK_BITS = 48        # deepest possible rung (a particle may go below max_level
 WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower than its neighbours'
 
 
-def rungs_for(dt, dt_max):
-    """Smallest k >= 0 with dt_max / 2^k <= dt (elementwise; exact in floating point)."""
+@njit(parallel=True, cache=True)
+def _nan_to_value(f, value):
+    """f[i] = value where f[i] is NaN or +inf, the largest negative float where -inf (in place;
+    as np.nan_to_num(f, copy=False, nan=value, posinf=value))."""
+    for i in prange(f.size):
+        v = f[i]
+        if v != v or v == np.inf:
+            f[i] = value
+        elif v == -np.inf:
+            f[i] = -1.7976931348623157e308
+    return f
+
+
+def rungs_for(dt, dt_max, ws=None):
+    """Smallest k >= 0 with dt_max / 2^k <= dt (elementwise; exact in floating point).
+    With a Workspace ws: the same numpy operations into its buffers (the result is the buffer
+    "rungs", valid until the next call with ws)."""
+    if ws is None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.ceil(np.log2(dt_max / dt))
+        k = np.clip(np.nan_to_num(k, nan=TICK_BITS, posinf=TICK_BITS), 0, TICK_BITS).astype(np.int64)
+        k += (np.ldexp(dt_max, -k) > dt) & (k < TICK_BITS)   # log2 rounding
+        return k
+    n = dt.size
+    f = ws.array("rungs_float", n)
+    k = ws.array("rungs", n, dtype=np.int64)
+    minus_k = ws.array("rungs_minus", n, dtype=np.int64)
+    late, deep = ws.array("rungs_late", n, dtype=bool), ws.array("rungs_deep", n, dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.ceil(np.log2(dt_max / dt))
-    k = np.clip(np.nan_to_num(k, nan=TICK_BITS, posinf=TICK_BITS), 0, TICK_BITS).astype(np.int64)
-    k += (np.ldexp(dt_max, -k) > dt) & (k < TICK_BITS)   # log2 rounding
+        np.divide(dt_max, dt, out=f)
+        np.log2(f, out=f)
+    np.ceil(f, out=f)
+    _nan_to_value(f, float(TICK_BITS))   # np.nan_to_num(f, nan=, posinf=TICK_BITS) without its masks
+    np.clip(f, 0, TICK_BITS, out=f)
+    np.copyto(k, f, casting="unsafe")
+    np.negative(k, out=minus_k)
+    np.ldexp(dt_max, minus_k, out=f)
+    np.greater(f, dt, out=late)
+    np.less(k, TICK_BITS, out=deep)
+    np.logical_and(late, deep, out=late)
+    np.add(k, late, out=k)
     return k
 
 
-def choose_dt_max(dt, max_levels, tries=8):
+def choose_dt_max(dt, max_levels, tries=8, ws=None):
     """Cycle length dt_max for per-particle limits dt (> 0): the one of
     dt_top * 2^(-j/tries), j = 0..tries-1, with dt_top = min(max dt, 2^max_levels min dt), that
     minimises the updates per unit time sum_i 2^k_i / dt_max (so the rungs fit the actual spread
     of dt instead of a power of two of the largest one). dt_max <= 2^max_levels min dt: every
-    particle fits in max_levels rungs at the start of the cycle."""
+    particle fits in max_levels rungs at the start of the cycle. ws: a Workspace for the
+    temporaries (`rungs_for`)."""
     lo, hi = float(dt.min()), float(dt.max())
     top = min(hi, math.ldexp(lo, max_levels))
     best, best_rate = top, np.inf
     for j in range(tries):
         dm = top * 2.0 ** (-j / tries)
-        rate = float(np.sum(np.ldexp(1.0, rungs_for(dt, dm)))) / dm
+        k = rungs_for(dt, dm, ws)
+        steps = np.ldexp(1.0, k) if ws is None else np.ldexp(1.0, k, out=ws.array("rungs_steps", k.size))
+        rate = float(np.sum(steps)) / dm
         if rate < best_rate:
             best, best_rate = dm, rate
     return best
 
 
 @njit(cache=True)
-def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag):
+def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag, out=None, lmax=None):
     """max(rung_j over the candidate leaves of i's leaf) - lag for every particle i: the slowest
     rung i may have (Saitoh & Makino 2009). The candidate leaves (`leafpass.leaf_candidates`)
-    hold every neighbour of the leaf's particles, so this bound is conservative."""
+    hold every neighbour of the leaf's particles, so this bound is conservative. out (n) and
+    lmax (>= n_leaf, scratch): int64 buffers to use instead of new arrays."""
     n = rung.size
     n_leaf = cstart.size - 1
-    lmax = np.full(n_leaf, -1, dtype=np.int64)
+    if lmax is None:
+        lmax = np.empty(n_leaf, dtype=np.int64)
+    lmax[:n_leaf] = -1
     for i in range(n):
         lf = i // leaf_size
         if rung[i] > lmax[lf]:
             lmax[lf] = rung[i]
-    out = np.empty(n, dtype=np.int64)
+    if out is None:
+        out = np.empty(n, dtype=np.int64)
     for leaf in range(n_leaf):
         f = -1
         for c in range(cstart[leaf], cstart[leaf + 1]):
@@ -85,15 +127,19 @@ def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag):
 
 
 @njit(cache=True)
-def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach):
+def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, out=None):
     """uint8 mask of the particles j within reach (hmax_L + h_j) of the box of a leaf L that
     holds an active particle (box, hmax from `leafpass.leaf_candidates`; p2 leaves at the bottom
     level): a superset of the neighbours of the active particles (r_ij < h_i + h_j), whose
     Sigma, divergence, stress and pressure the force on an active particle needs; reach > 1
-    covers a growth of h after the density pass. One box-point test per candidate particle."""
+    covers a growth of h after the density pass. One box-point test per candidate particle.
+    out: a uint8 buffer (n) to use instead of a new array."""
     n = active.size
     n_leaf = cstart.size - 1
-    out = np.zeros(n, dtype=np.uint8)
+    if out is None:
+        out = np.zeros(n, dtype=np.uint8)
+    else:
+        out[:] = 0
     for leaf in range(n_leaf):
         any_active = False
         for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):

@@ -1,4 +1,5 @@
-"""Arrays reused from step to step, so that the step loop allocates no array that grows with N.
+"""Arrays reused from step to step, so that the step loop allocates no array that grows with N
+(global steps and individual-step cycles alike).
 
 A `Workspace` hands out named buffers: `array(name, n)` is a view of the first n rows of a
 buffer that is allocated the first time, and again only when n exceeds its capacity (then with

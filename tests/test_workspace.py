@@ -14,25 +14,27 @@ from sphcore.workspace import Workspace
 QUIET = dict(log=lambda msg: None)
 
 
-def _user(n=800, **sph):
+def _user(n=800, individual=False, **sph):
     # a fixed Jupiter at 5.2 AU in a 2-9 AU disc: particles are accreted and leave through the
     # open boundaries from the first steps on
     return {"name": "ws", "disc": {"n_particles": n, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
             "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}],
-            "sph": {"n_neighbours": 40, **sph}, "output": {"progress_every": 1.0e9}}
+            "sph": {"n_neighbours": 40, **sph}, "output": {"progress_every": 1.0e9},
+            "integrator": {"individual": individual, "max_levels": 6}}
 
 
-@pytest.mark.parametrize("density", ["summation", "continuity"])
-def test_workspace_step_equals_allocating_step(density):
-    """20 global steps with the workspace and without it (every array allocated afresh, the
-    code path of individual steps): the same particles, bitwise, and the same bodies, times
-    and lost mass. Particles are removed along the way (compaction in place)."""
+@pytest.mark.parametrize("individual, density, steps", [(False, "summation", 20), (False, "continuity", 20),
+                                                      (True, "summation", 4), (True, "continuity", 4)])
+def test_workspace_step_equals_allocating_step(individual, density, steps):
+    """20 global steps (4 cycles of individual steps) with the workspace and without it (every
+    array allocated afresh): the same particles, bitwise, and the same bodies, times and lost
+    mass. Particles are removed along the way (compaction in place)."""
     runs = []
     for with_ws in (True, False):
-        sim = Simulation.from_config(validate(_user(density=density)), **QUIET)
+        sim = Simulation.from_config(validate(_user(individual=individual, density=density)), **QUIET)
         if not with_ws:
             sim.ws = None
-        for _ in range(20):
+        for _ in range(steps):
             sim.step()
         runs.append(sim)
     a, b = runs
@@ -46,14 +48,16 @@ def test_workspace_step_equals_allocating_step(density):
         assert np.array_equal(a.b[key], b.b[key]), key
 
 
-def test_no_buffer_allocated_after_the_first_step():
-    """The workspace allocates its buffers in the first evaluation and step; later steps reuse
-    them (the particle count only falls)."""
-    sim = Simulation.from_config(validate(_user(n=2000)), **QUIET)
+@pytest.mark.parametrize("individual, steps", [(False, 15), (True, 4)])
+def test_no_buffer_allocated_after_the_first_steps(individual, steps):
+    """The workspace allocates its buffers in the first evaluation and steps (or cycles); later
+    steps reuse them (the particle count only falls)."""
+    sim = Simulation.from_config(validate(_user(n=2000, individual=individual)), **QUIET)
+    sim.step()
     sim.step()
     after_first = sim.ws.allocations
     n0 = sim.p["x"].size
-    for _ in range(15):
+    for _ in range(steps):
         sim.step()
     assert sim.p["x"].size < n0
     assert sim.ws.allocations == after_first
