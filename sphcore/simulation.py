@@ -22,8 +22,8 @@ Memory: every array a step (or an individual-step cycle) writes is a buffer of t
 `Workspace` (`self.ws`), reused from step to step, the particle fields double-buffered for the
 Hilbert reordering; the kicks, drifts, continuity updates and the merges of the active rows are
 made in place, and removed particles are compacted in place. So a step allocates no array after
-the first steps (`benchmarks/allocation.py` counts what is left; the rare wake-up of individual
-steps allocates a few arrays). With `self.ws = None` the same code allocates every array afresh
+the first steps (`benchmarks/allocation.py` counts what is left; only the rare wake-up of an
+individual step with continuity density allocates, arrays of the woken particles). With `self.ws = None` the same code allocates every array afresh
 (the reference of `tests/test_workspace.py`).
 
 Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
@@ -50,7 +50,7 @@ from .neighbours import LEAF, hilbert_order
 from .pointwise import (axpy, boundary_codes, compact, drift, gathered, indices_of, isothermal, mark_within,
                         masked_min, scale_column, smoothing_length, zero_unless)
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
-                       particle_timesteps, rungs_for)
+                       particle_timesteps, rungs_for, wake_up)
 from .workspace import Workspace
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
@@ -743,24 +743,13 @@ class Simulation:
         np.minimum(floor, TICK_BITS, out=floor)
         wake = np.greater(floor, rung, out=self._tmp("wake", n, np.bool_))
         np.logical_and(wake, np.logical_not(active, out=self._tmp("inactive", n, np.bool_)), out=wake)
-        if wake.any():   # rare (hundreds of particles in a run): the arrays of the woken are new
-            flen = np.left_shift(np.int64(1), TICK_BITS - floor)
-            t1_new = (tnow // flen + 1) * flen
-            wake &= t1_new < p["t1"]
-            t1_new = t1_new[wake]
-            # the step becomes [t0, t1_new]: the half kick and the drift since t0 are those of
-            # the shorter step (an exact leapfrog step: angular momentum in a central field is kept)
-            cut = 0.5 * tick * (p["t1"][wake] - t1_new)      # the part of the half kick not earned
-            since = tick * (tnow - p["t0"][wake])
-            p["vx"][wake] -= cut * p["ax"][wake]
-            p["vy"][wake] -= cut * p["ay"][wake]
-            p["x"][wake] -= since * cut * p["ax"][wake]
-            p["y"][wake] -= since * cut * p["ay"][wake]
-            if not self.summation:
-                p["sigma"][wake] = self._advance_sigma(p["sigma"][wake], p["dsigma"][wake], -cut)
-            p["t1"][wake] = t1_new
-            rung[wake] = floor[wake]
-            self.woken += int(np.count_nonzero(wake))
+        if wake.any():   # the step of a woken particle is cut at the next tick of its floor rung
+            cut = self._tmp("wake_cut", n)
+            woken = wake_up(wake, floor, rung, p["t0"], p["t1"], p["vx"], p["vy"], p["x"], p["y"], p["ax"], p["ay"],
+                            tnow, tick, cut)
+            if woken and not self.summation:   # Sigma back by the half kick's continuity step (rare)
+                p["sigma"][wake] = self._advance_sigma(p["sigma"][wake], p["dsigma"][wake], -cut[wake])
+            self.woken += woken
         p["rung"] = rung
 
     def _evaluate_block(self, vx, vy, sigma, active):

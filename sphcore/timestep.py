@@ -158,3 +158,33 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
                 if dx * dx + dy * dy < s * s:
                     out[j] = 1
     return out
+
+
+@njit(cache=True)
+def wake_up(wake, floor, rung, t0, t1, vx, vy, x, y, ax, ay, tnow, tick, cut):
+    """The wake-up of `Simulation._new_rungs` in place, for the particles with wake[i]: the step
+    [t0, t1] of particle i becomes [t0, t1_new], t1_new the next tick of its floor rung after
+    tnow (if that is earlier than t1; else wake[i] is cleared); the half kick not earned,
+    cut = tick (t1 - t1_new) / 2, is taken back from v, and since * cut a from x (since =
+    tick (tnow - t0): the drift since t0 with the shorter step's half kick). cut[i] is kept for
+    the continuity correction; rung[i] = floor[i]. Returns the number woken."""
+    woken = 0
+    for i in range(wake.size):
+        if not wake[i]:
+            continue
+        flen = np.int64(1) << (TICK_BITS - floor[i])
+        t1_new = (tnow // flen + 1) * flen
+        if not t1_new < t1[i]:
+            wake[i] = False
+            continue
+        c = 0.5 * tick * (t1[i] - t1_new)
+        since = tick * (tnow - t0[i])
+        vx[i] -= c * ax[i]
+        vy[i] -= c * ay[i]
+        x[i] -= since * c * ax[i]
+        y[i] -= since * c * ay[i]
+        cut[i] = c
+        t1[i] = t1_new
+        rung[i] = floor[i]
+        woken += 1
+    return woken
