@@ -129,41 +129,47 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
 
 
 @njit(cache=True)
+def zeroed_mask(out, n):
+    """A uint8 array of n zeros: out (n) cleared, or a new one if out is None."""
+    if out is None:
+        return np.zeros(n, dtype=np.uint8)
+    out[:] = 0
+    return out
+
+
+@njit(cache=True)
+def leaf_holds_active(active, leaf, leaf_size):
+    """Does leaf `leaf` (particles leaf_size leaf ... leaf_size (leaf + 1) - 1) hold an active particle?"""
+    for i in range(leaf * leaf_size, min(active.size, (leaf + 1) * leaf_size)):
+        if active[i]:
+            return True
+    return False
+
+
+@njit(cache=True)
 def walked_leaves(active, cstart, cleaf, leaf_size, out=None):
     """uint8 per leaf: the leaves that are candidates of a leaf holding an active particle (from
     a walk of those leaves, `leaf_candidates(..., leaves=)`): every particle that an active
     particle's sums can reach lies in one of them, so a second walk of these leaves gives the
     candidates of every row the passes evaluate for the active particles. out: a uint8 buffer
     (n_leaf) to use instead of a new array."""
-    n = active.size
     n_leaf = cstart.size - 1
-    if out is None:
-        out = np.zeros(n_leaf, dtype=np.uint8)
-    else:
-        out[:] = 0
+    out = zeroed_mask(out, n_leaf)
     for leaf in range(n_leaf):
-        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-            if active[i]:
-                for c in range(cstart[leaf], cstart[leaf + 1]):
-                    out[cleaf[c]] = 1
-                break
+        if leaf_holds_active(active, leaf, leaf_size):
+            for c in range(cstart[leaf], cstart[leaf + 1]):
+                out[cleaf[c]] = 1
     return out
 
 
 @njit(cache=True)
 def active_leaves(active, leaf_size, out=None):
     """uint8 per leaf: does the leaf hold an active particle? (into out, n_leaf, if given)"""
-    n = active.size
-    n_leaf = max(1, (n + leaf_size - 1) // leaf_size)
+    n_leaf = max(1, (active.size + leaf_size - 1) // leaf_size)
     if out is None:
         out = np.empty(n_leaf, dtype=np.uint8)
     for leaf in range(n_leaf):
-        hit = 0
-        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-            if active[i]:
-                hit = 1
-                break
-        out[leaf] = hit
+        out[leaf] = 1 if leaf_holds_active(active, leaf, leaf_size) else 0
     return out
 
 

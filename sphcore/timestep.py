@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .leafpass import leaf_holds_active, zeroed_mask
+
 
 @njit(parallel=True, cache=True)
 def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, out=None):
@@ -136,17 +138,9 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
     out: a uint8 buffer (n) to use instead of a new array."""
     n = active.size
     n_leaf = cstart.size - 1
-    if out is None:
-        out = np.zeros(n, dtype=np.uint8)
-    else:
-        out[:] = 0
+    out = zeroed_mask(out, n)
     for leaf in range(n_leaf):
-        any_active = False
-        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-            if active[i]:
-                any_active = True
-                break
-        if not any_active:
+        if not leaf_holds_active(active, leaf, leaf_size):
             continue
         bl = p2 + leaf
         for c in range(cstart[leaf], cstart[leaf + 1]):
