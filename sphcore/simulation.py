@@ -23,8 +23,9 @@ Memory: every array a step (or an individual-step cycle) writes is a buffer of t
 Hilbert reordering; the kicks, drifts, continuity updates and the merges of the active rows are
 made in place, and removed particles are compacted in place. So a step allocates no array after
 the first steps (`benchmarks/allocation.py` counts what is left; only the rare wake-up of an
-individual step with continuity density allocates, arrays of the woken particles). With `self.ws = None` the same code allocates every array afresh
-(the reference of `tests/test_workspace.py`).
+individual step with continuity density allocates, arrays of the woken particles). With
+`self.ws = None` the same code allocates every array afresh (the reference of
+`tests/test_workspace.py`).
 
 Frame (PHYSICS.md "open"): with only fixed-orbit planets the star sits at the origin and feels
 nothing. As soon as one planet is free, the star is integrated too: an inertial frame in which
@@ -273,12 +274,7 @@ class Simulation:
             cand = leaf_candidates(x, y, h, ws=ws)
         p["h"] = h
         nb = leaf_neighbours(x, y, h, cand, ws=ws)   # one particle-leaf test for both passes with this h
-        grad_out = None
-        if ws is not None:
-            rows = n if self.want_shear else 1   # the velocity gradient is only for the shear stress
-            grad_out = (buf("dsigma"), ws.array("div", n), ws.array("vgrad", rows, (2, 2)),
-                        ws.array("xsph", n if self.want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
-                        ws.array("vol", n))
+        grad_out = None if ws is None else self._gradient_buffers(buf("dsigma"))
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
                                                        self.want_shear, self.want_xsph, out=grad_out)
         ax, ay, vsig, cs, pressure, tau, roche, eps2 = self._gas_forces(x, y, vx, vy, m, sigma, h, div,
@@ -291,6 +287,14 @@ class Simulation:
         self._terms_input = (x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb, eps2, xsph)
         self._check_finite()
         return vx, vy, sigma
+
+    def _gradient_buffers(self, dsigma):
+        """The `out` of `leaf_gradient` in the workspace, with dsigma the continuity rate's array:
+        (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row without shear (XSPH)."""
+        ws, n = self.ws, dsigma.size
+        return (dsigma, ws.array("div", n), ws.array("vgrad", n if self.want_shear else 1, (2, 2)),
+                ws.array("xsph", n if self.want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
+                ws.array("vol", n))
 
     def _gas_forces(self, x, y, vx, vy, m, sigma, h, div, vgrad, nb, active=None, into=None):
         """Locally isothermal cs and p = cs^2 Sigma, the shear stress, and the gas accelerations:
@@ -800,11 +804,7 @@ class Simulation:
             need = act8 if full else needed_rows_box(act8, x, y, h, *cand, LEAF, 1.0, self._tmp("need", n, np.uint8))
         p["h"] = h
         nb = leaf_neighbours(x, y, h, cand, need, ws)   # rows need: those of both passes
-        grad_out = None
-        if ws is not None:
-            grad_out = (into("dsigma"), ws.array("div", n), ws.array("vgrad", n if self.want_shear else 1, (2, 2)),
-                        ws.array("xsph", n if self.want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
-                        ws.array("vol", n))
+        grad_out = None if ws is None else self._gradient_buffers(into("dsigma"))
         dsigma, div, vgrad, xsph, n_nb = leaf_gradient(x, y, vx, vy, m, sigma, h, *nb,
                                                        self.want_shear, self.want_xsph, need, out=grad_out)
         if not full:   # rows outside the support still enter the branch-free force sums (times 0)
