@@ -32,7 +32,7 @@ import numpy as np
 from numba import config, get_thread_id, njit, prange
 
 from .kernels import SIGMA_2D
-from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree
+from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree, tree_size
 from .workspace import Workspace
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
@@ -57,7 +57,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
             for f in range(4):
                 walk[k, f] = box[k, f]
             walk[k, 4] = box[k, 4] * (1.0 + slack)
-    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    n_leaf = tree_size(n)[0]
     n_chunk = (n_leaf + 63) // 64
     cstart[:] = 0
     # one walk per leaf, in ascending leaf order (runs in memory, no sort); the candidates are kept
@@ -93,12 +93,6 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
     return full, box, p2
 
 
-def tree_size(n):
-    """(n_leaf, p2): the leaves of n particles and the leaves of the tree's bottom level (`build_tree`)."""
-    n_leaf = max(1, (n + LEAF - 1) // LEAF)
-    return n_leaf, 1 << max(0, (n_leaf - 1).bit_length())
-
-
 def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
     """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
     tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
@@ -116,15 +110,14 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
     cleaf_buf = ws.buffer("cand_cleaf")
     if cleaf_buf is None:
         cleaf_buf = ws.array("cand_cleaf", 40 * n_leaf, dtype=np.int64, headroom=0.25)
+    cstart = ws.array("cand_cstart", n_leaf + 1, dtype=np.int64)
     full, box, p2 = _candidates(x, y, h, slack, leaves, ws.array("cand_box", 2 * p2, (5,)),
                                  ws.array("cand_walk", 2 * p2, (5,)) if slack > 0.0 else ws.array("cand_walk", 1, (5,)),
-                                 ws.array("cand_cstart", n_leaf + 1, dtype=np.int64),
-                                 ws.array("cand_keep", n_leaf, (KEEP,), dtype=np.int64), cleaf_buf,
+                                 cstart, ws.array("cand_keep", n_leaf, (KEEP,), dtype=np.int64), cleaf_buf,
                                  ws.array("cand_scratch", threads, (p2,), dtype=np.int64),
                                  ws.array("cand_stack", threads, (MAX_DEPTH,), dtype=np.int64))
     if not np.may_share_memory(full, cleaf_buf):
         ws.adopt("cand_cleaf", full)   # outgrown: the kernel made a larger one
-    cstart = ws.array("cand_cstart", n_leaf + 1, dtype=np.int64)
     return cstart, full[:cstart[n_leaf]], box, p2
 
 

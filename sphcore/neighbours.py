@@ -156,6 +156,17 @@ def radix_argsort(keys, order, scratch_index, scratch_key, count):
 
 
 @njit(cache=True)
+def tree_size(n):
+    """(n_leaf, p2): the leaves of n particles (LEAF each, at least one) and the leaves of the
+    tree's bottom level, the power of two >= n_leaf (`build_tree`)."""
+    n_leaf = max(1, (n + LEAF - 1) // LEAF)
+    p2 = 1
+    while p2 < n_leaf:
+        p2 *= 2
+    return n_leaf, p2
+
+
+@njit(cache=True)
 def build_tree(x, y, h, out=None):
     """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over sorted particles.
 
@@ -163,10 +174,7 @@ def build_tree(x, y, h, out=None):
     out: a (rows >= 2 p2, 5) buffer to use (its first 2 p2 rows), else a new array.
     """
     n = x.size
-    n_leaf = max(1, (n + LEAF - 1) // LEAF)
-    p2 = 1
-    while p2 < n_leaf:
-        p2 *= 2
+    n_leaf, p2 = tree_size(n)
     if out is not None and out.shape[0] >= 2 * p2:
         box = out[:2 * p2]
     else:

@@ -46,8 +46,8 @@ from .checks import count_nonfinite, count_nonfinite_where, first_nonfinite, fir
 from .gravity import (body_accel_from_gas, body_accel_mutual, gas_accel_from_bodies)
 from .hydro import shear_tensor
 from .leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
-                       leaf_neighbours, reuse_candidates, tree_size, walked_leaves)
-from .neighbours import LEAF, hilbert_order
+                       leaf_neighbours, reuse_candidates, walked_leaves)
+from .neighbours import LEAF, hilbert_order, tree_size
 from .pointwise import (axpy, boundary_codes, compact, drift, gathered, indices_of, isothermal, mark_within,
                         masked_min, scale_column, smoothing_length, zero_unless)
 from .timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, needed_rows_box, neighbour_rung_floor,
@@ -503,12 +503,12 @@ class Simulation:
         half = 0.5 * dt
         n = p["x"].size
         # with the workspace: the kicks, drifts and continuity updates in place (elementwise)
-        place = (lambda key: None) if self.ws is None else (lambda key: p[key])
-        vx_half = axpy(p["vx"], half, p["ax"], place("vx"))
-        vy_half = axpy(p["vy"], half, p["ay"], place("vy"))
-        sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half, place("sigma"))
-        p["x"] = drift(p["x"], dt, vx_half, p["xsph_x"], place("x"))
-        p["y"] = drift(p["y"], dt, vy_half, p["xsph_y"], place("y"))
+        place = self._in_place
+        vx_half = axpy(p["vx"], half, p["ax"], place(p["vx"]))
+        vy_half = axpy(p["vy"], half, p["ay"], place(p["vy"]))
+        sig_half = self._advance_sigma(p["sigma"], p["dsigma"], half, place(p["sigma"]))
+        p["x"] = drift(p["x"], dt, vx_half, p["xsph_x"], place(p["x"]))
+        p["y"] = drift(p["y"], dt, vy_half, p["xsph_y"], place(p["y"]))
         free = self.feels_gas
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
@@ -525,9 +525,9 @@ class Simulation:
         self.updates += self.p["x"].size
         self.evaluations += 1
         p = self.p
-        p["vx"] = axpy(p["vx"], half, p["ax"], place("vx"))
-        p["vy"] = axpy(p["vy"], half, p["ay"], place("vy"))
-        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, place("sigma"))
+        p["vx"] = axpy(p["vx"], half, p["ax"], place(p["vx"]))
+        p["vy"] = axpy(p["vy"], half, p["ay"], place(p["vy"]))
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, place(p["sigma"]))
         b["vx"][free] += half * b["ax"][free]
         b["vy"][free] += half * b["ay"][free]
         self._check_energy()
@@ -636,7 +636,7 @@ class Simulation:
         half = np.multiply(0.5 * tick, length, out=self._tmp("half", n))
         self._kick(p["vx"], half, p["ax"])
         self._kick(p["vy"], half, p["ay"])
-        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, self._place_sigma(p["sigma"]))
+        p["sigma"] = self._advance_sigma(p["sigma"], p["dsigma"], half, self._in_place(p["sigma"]))
         free = self.feels_gas
         body_len = 1 << (TICK_BITS - self.body_rung)
         tnow = 0
@@ -705,9 +705,10 @@ class Simulation:
             raise SimulationError(f"no particles left at step {self.step_count} (all accreted or lost)")
         self._assign_rungs()
 
-    def _place_sigma(self, sigma):
-        """Where the continuity update of p["sigma"] goes: in place with a workspace, else new."""
-        return None if self.ws is None else sigma
+    def _in_place(self, a):
+        """The `out` of an elementwise update of the field a: a itself with a workspace, else
+        None (a new array)."""
+        return None if self.ws is None else a
 
     def _new_rungs(self, tnow, active):
         """Rungs, step ends and opening half kicks of the particles active at tick tnow, then the
