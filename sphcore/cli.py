@@ -42,7 +42,7 @@ def cmd_run(args) -> int:
             _log(f"new run from the state in {args.init_from}")
         else:
             sim = Simulation.from_config(cfg, log=_log)
-            _log(f"new run {cfg['name']}: {sim.p['x'].size} particles, {sim.n_planets} planets")
+            _log(f"new run {cfg['name']}: {sim.gas.n} particles, {sim.params.n_planets} planets")
     except (config_mod.ConfigError, io.CheckpointError) as exc:
         _log(f"error: {exc}")
         return 2

@@ -8,7 +8,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from .kernels import w_m4
+from .sph.kernels import w_m4
 
 __all__ = [
     "azimuthal_profile",

@@ -45,24 +45,6 @@ def smoothing_length(m, sigma, n_neighbours, h_max, out=None):
 
 
 @njit(parallel=True, cache=True)
-def isothermal(x, y, x0, y0, c2, sigma, out=None):
-    """Locally isothermal c_s = sqrt(c2 / r) and p = c_s^2 Sigma, r the distance to (x0, y0),
-    c2 = (H/r)^2 G M_star; returns (cs, p) (into out = (cs, p) if given)."""
-    if out is None:
-        cs = np.empty_like(sigma)
-        pressure = np.empty_like(sigma)
-    else:
-        cs, pressure = out
-    for i in prange(sigma.size):
-        rx = x[i] - x0
-        ry = y[i] - y0
-        cs2 = c2 / math.sqrt(rx * rx + ry * ry)
-        cs[i] = math.sqrt(cs2)
-        pressure[i] = cs2 * sigma[i]
-    return cs, pressure
-
-
-@njit(parallel=True, cache=True)
 def gathered(a, order, out=None):
     """a[order] for a 1-D array (the Hilbert reordering; out must not overlap a)."""
     if out is None:

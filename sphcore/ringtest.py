@@ -17,8 +17,9 @@ from scipy.optimize import minimize_scalar
 
 from . import analytic, units
 from .config import validate
-from .hydro import force_pass, gradient_pass, shear_tensor
-from .neighbours import neighbour_list
+from .physics.viscosity import ViscositySwitches, shear_tensor
+from .sph.neighbours import neighbour_list
+from .sph.reference import force_pass, gradient_pass
 
 #: the variants of Figs. A.1, A.2, A.3, A.5 and the scheme with no viscosity at all
 VARIANTS = {
@@ -80,21 +81,21 @@ def fit_tau(cfg: dict, r_centres: np.ndarray, sigma: np.ndarray) -> float:
 
 def torque_ratios(sim) -> dict:
     """Torque on the gas inside R0 by each dissipative term, over that of nu0 shear (same state)."""
-    p = sim.p
-    x, y, vx, vy, m, sig, h = (p[k] for k in ("x", "y", "vx", "vy", "m", "sigma", "h"))
+    g, par = sim.gas, sim.params
+    x, y, vx, vy, m, sig, h = g.x, g.y, g.vx, g.vy, g.m, g.sigma, g.h
     start, nbr = neighbour_list(x, y, h)
     _, _, div, vgrad, _, _ = gradient_pass(x, y, vx, vy, m, sig, h, start, nbr, True, False)
-    r2 = (x - sim.b["x"][0]) ** 2 + (y - sim.b["y"][0]) ** 2
-    cs = np.sqrt(sim.h_over_r ** 2 * sim.m_star / np.sqrt(r2))
+    r2 = (x - sim.bodies.x[0]) ** 2 + (y - sim.bodies.y[0]) ** 2
+    cs = np.sqrt(par.cs2_coeff / np.sqrt(r2))
     tau = shear_tensor(vgrad, units.nu_cgs_to_code(NU0_CGS), sig)
     no_pressure = np.zeros_like(x)
     inner = r2 < sim.cfg["ring"]["r0"] ** 2
-    terms = {"nu0": (True, False, 0.5, False, 0.0, 0.0),
-             "bulk": (False, True, sim.cfg["viscosity"]["bulk_f"], False, 0.0, 0.0),
-             "mg_beta1": (False, False, 0.5, True, 0.0, 1.0)}
+    off = ViscositySwitches(shear=False, bulk=False, bulk_f=par.visc.bulk_f, xsph=False, xsph_x=0.0, mg=False,
+                            mg_alpha=0.0, mg_beta=1.0)
+    terms = {"nu0": off._replace(shear=True), "bulk": off._replace(bulk=True), "mg_beta1": off._replace(mg=True)}
     torque = {}
     for name, switches in terms.items():
-        ax, ay, _ = force_pass(x, y, vx, vy, m, sig, h, no_pressure, div, tau, cs, start, nbr, *switches)
+        ax, ay, _ = force_pass(x, y, vx, vy, m, sig, h, no_pressure, div, tau, cs, start, nbr, switches)
         torque[name] = float(np.sum((m * (x * ay - y * ax))[inner]))
     return {name: value / torque["nu0"] for name, value in torque.items()}
 
@@ -105,18 +106,19 @@ def run_ring(variant: str, n_particles: int = 10000, t_end_s: float = 6e5, sampl
 
     cfg = ring_config(variant, n_particles=n_particles, t_end_s=t_end_s, **kw)
     sim = Simulation.from_config(cfg, log=lambda msg: None)
-    t_end = t_end_s * sim.time_unit
+    t_end = t_end_s * sim.params.output.time_unit
     torques = []
     while sim.t < t_end:
         sim.step()
-        sim._outputs_due()
+        sim.recorder.due(sim)
         if sample_torque and sim.step_count % 50 == 0:
             torques.append(torque_ratios(sim))
-    rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+    edges = sim.params.output.r_edges
+    rc = 0.5 * (edges[1:] + edges[:-1])
     nu_cgs = cfg["viscosity"]["nu"]
     out = {"cfg": cfg, "r": rc, "time_s": [], "sigma": [], "tau_analytic": [], "tau_fit": [], "l1": [],
            "steps": sim.step_count, "torques": torques}
-    for t, sig in zip(sim.profiles["time"], sim.profiles["sigma_sph"]):
+    for t, sig in zip(sim.recorder.profiles["time"], sim.recorder.profiles["sigma_sph"]):
         tau_a = analytic_tau(cfg, t, nu_cgs)
         out["time_s"].append(units.code_to_seconds(t))
         out["sigma"].append(sig)

@@ -67,3 +67,28 @@ class Workspace:
             self.allocations += 2
         first = pair[0][:n]
         return pair[1][:n] if np.may_share_memory(a, pair[0]) else first
+
+
+class NullWorkspace:
+    """A workspace that keeps nothing: every request is a new array (the allocating reference
+    of the step, `tests/test_workspace.py`; same interface as `Workspace`)."""
+
+    def __init__(self):
+        self.allocations = 0
+
+    def array(self, name, n, tail=(), dtype=np.float64, headroom=0.0):
+        self.allocations += 1
+        return np.empty((n,) + tuple(tail), dtype=dtype)
+
+    def adopt(self, name, arr):
+        pass
+
+    def capacity(self, name):
+        return 0
+
+    def buffer(self, name):
+        return None
+
+    def spare(self, name, a):
+        self.allocations += 1
+        return np.empty(a.shape, dtype=a.dtype)

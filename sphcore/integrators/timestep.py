@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .leafpass import leaf_holds_active, zeroed_mask
+from ..sph.leafpass import leaf_holds_active, zeroed_mask
 
 
 @njit(parallel=True, cache=True)

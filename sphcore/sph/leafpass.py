@@ -1,7 +1,7 @@
 """The production SPH passes: leaf-buffered, branch-free, vectorised pair sums (gather form).
 
-Same equations as `hydro.py` (PHYSICS.md; the docstrings of `hydro.gradient_pass`,
-`hydro.force_pass` and `hydro.density_sum` state them), evaluated without a neighbour list:
+Same equations as `reference.py` (PHYSICS.md; the docstrings of `reference.gradient_pass`,
+`reference.force_pass` and `reference.density_sum` state them), evaluated without a neighbour list:
 
   - the particles are sorted along the Hilbert curve (`neighbours.hilbert_order`) and grouped
     into tree leaves of LEAF consecutive particles (`build_tree`); one tree walk per leaf gives the leaves
@@ -23,7 +23,7 @@ Same equations as `hydro.py` (PHYSICS.md; the docstrings of `hydro.gradient_pass
 Determinism: row i is written by one thread only and its sums run over the buffer in a fixed
 order, so the result does not depend on the number of threads; the sums are vectorised
 (`fastmath` reassociation only: no approximate divides or square roots, NaN/inf kept), so
-they differ from the scalar `hydro.py` sums in the last bits but are bitwise reproducible with
+they differ from the scalar `reference.py` sums in the last bits but are bitwise reproducible with
 the same compiled code (restarts reproduce uninterrupted runs exactly).
 """
 import math
@@ -31,9 +31,9 @@ import math
 import numpy as np
 from numba import config, get_thread_id, njit, prange
 
+from ..workspace import Workspace
 from .kernels import SIGMA_2D
 from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree, tree_size
-from .workspace import Workspace
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
@@ -304,7 +304,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                   out=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
-    The quantities of `hydro.gradient_pass` (without its density sum): dsigma, div,
+    The quantities of `reference.gradient_pass` (without its density sum): dsigma, div,
     vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb. out = (dsigma, div,
     vgrad, xsph, n_nb, vol): arrays of those shapes (vgrad (1, 2, 2), xsph (1, 2) when not
     wanted) and vol (n) scratch, used instead of new ones.
@@ -410,12 +410,17 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags,
-               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta, active=None, out=None):
+def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
-    Monaghan-Gingold) and the signal-velocity term: the equations of `hydro.force_pass`.
-    out = (ax, ay, vsig, scratch): the outputs (n each) and a (5, n) scratch, used instead of
-    new arrays."""
+    Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
+    visc: the `physics.viscosity.ViscositySwitches` record. out = (ax, ay, vsig, scratch): the
+    outputs (n each) and a (5, n) scratch, used instead of new arrays."""
+    want_shear = visc.shear
+    want_bulk = visc.bulk
+    bulk_f = visc.bulk_f
+    want_mg = visc.mg
+    mg_alpha = visc.mg_alpha
+    mg_beta = visc.mg_beta
     n = x.size
     n_leaf = cstart.size - 1
     if out is None:

@@ -91,26 +91,7 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
 
 
 @njit(parallel=True, cache=True)
-def shear_tensor(vgrad, nu, sigma, out=None):
-    """tau_i^{ab} = nu Sigma_i s_i^{ab}, s^{ab} = V^{ab} + V^{ba} - (2/3) delta^{ab} V^{cc} (eq. 17).
-
-    Returned as (n, 3): xx, xy, yy components (symmetric); the 3D factor 2/3 is kept as the
-    paper does. Into out ((n, 3)) if given.
-    """
-    n = sigma.size
-    tau = np.empty((n, 3)) if out is None else out
-    for i in prange(n):
-        trace = vgrad[i, 0, 0] + vgrad[i, 1, 1]
-        c = nu * sigma[i]
-        tau[i, 0] = c * (2.0 * vgrad[i, 0, 0] - 2.0 / 3.0 * trace)
-        tau[i, 1] = c * (vgrad[i, 0, 1] + vgrad[i, 1, 0])
-        tau[i, 2] = c * (2.0 * vgrad[i, 1, 1] - 2.0 / 3.0 * trace)
-    return tau
-
-
-@njit(parallel=True, cache=True)
-def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr,
-               want_shear, want_bulk, bulk_f, want_mg, mg_alpha, mg_beta):
+def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc):
     """Hydrodynamic acceleration of every particle.
 
     pressure (PHYSICS.md):  dv_i/dt = - sum_j m_j (p_i/S_i^2 + p_j/S_j^2) grad_i W_ij
@@ -123,6 +104,12 @@ def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr,
                             mu_ij = h_ij v_ij.r_ij / (r_ij^2 + 0.01 h_ij^2) for v_ij.r_ij < 0
     Also returns the signal-velocity term max_j(|mu_ij|) used by the Courant limit.
     """
+    want_shear = visc.shear
+    want_bulk = visc.bulk
+    bulk_f = visc.bulk_f
+    want_mg = visc.mg
+    mg_alpha = visc.mg_alpha
+    mg_beta = visc.mg_beta
     n = x.size
     ax = np.empty(n)
     ay = np.empty(n)

@@ -113,3 +113,13 @@ def nbody_energy(bx, by, bvx, bvy, bm):
         for b in range(a + 1, bx.size):
             pot -= bm[a] * bm[b] / math.hypot(bx[a] - bx[b], by[a] - by[b])
     return kin + pot
+
+
+def body_accelerations(bodies, feels_gas, delta, x, y, m, roche):
+    """bodies.ax, bodies.ay: the bodies' mutual gravity and, for those that feel it, the gas
+    outside their Roche lobe softened by delta (eq. 23; none for the star)."""
+    bacc = body_accel_mutual(bodies.x, bodies.y, bodies.m)
+    if feels_gas.any():
+        delta2 = np.where(np.arange(bodies.x.size) == 0, 0.0, delta ** 2)
+        bacc += body_accel_from_gas(x, y, m, bodies.x, bodies.y, feels_gas, roche, delta2)
+    bodies.ax, bodies.ay = bacc[:, 0], bacc[:, 1]

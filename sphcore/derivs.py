@@ -1,0 +1,132 @@
+"""One evaluation of every time derivative, for both integrators.
+
+`evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None)` computes, at the current
+positions, with velocities (vx, vy) and densities sigma (the integrator's predictions):
+
+1. the Hilbert reordering of the particles (only when every row is evaluated: during a cycle of
+   individual steps the order stays fixed);
+2. h from Sigma (N_nb neighbours inside 2h), with summation density Sigma and then h again;
+3. the gradient pass: continuity rate, velocity divergence, velocity gradient (for the shear
+   stress), XSPH sums, neighbour counts;
+4. c_s and p (locally isothermal), the shear stress, and the force pass: pressure + the viscous
+   terms of the switch record (`physics/viscosity.py`), plus the star's and planets' gravity;
+5. the bodies' accelerations (mutual, and from the gas for free bodies).
+
+It writes gas.h (and gas.sigma with summation) and the derivative fields gas.ax, ay, dsigma,
+xsph_x, xsph_y, and returns a `Derivs` with the rest. With `active` (a bool mask: individual
+steps), forces are computed for the active rows only, and Sigma, h, the divergence, the stress
+and the pressure for the rows an active particle needs (its neighbours, `needed_rows_box`);
+the derivative fields change on the active rows only.
+
+`timer`: None, or a callable timer(name, f, *args, **kwargs) through which every pass is
+called (per-pass timing, `benchmarks/step.py`).
+"""
+import numpy as np
+
+from .physics.eos import isothermal
+from .physics.gravity import body_accelerations, gas_accel_from_bodies
+from .physics.sinks import roche_radii
+from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
+from .pointwise import smoothing_length, zero_unless
+from .sph.leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
+                           leaf_neighbours, reuse_candidates, walked_leaves)
+from .sph.neighbours import LEAF, tree_size
+from .integrators.timestep import needed_rows_box
+from .state import Derivs
+
+
+def direct(name, f, *args, **kwargs):
+    """The default `timer`: just the call."""
+    return f(*args, **kwargs)
+
+
+def candidates(rows, x, y, h, slack, ws, timer=direct):
+    """`leaf_candidates` for an evaluation: every leaf when every row is evaluated (rows None);
+    else only the leaves within reach of a leaf with an active particle (a walk of the active
+    leaves gives them, a second walk their candidates), which hold every row the passes evaluate
+    for the active particles and every neighbour whose wake-up they decide."""
+    if rows is None:
+        return timer("leaf_candidates", leaf_candidates, x, y, h, slack, ws=ws)
+    n_leaf = tree_size(x.size)[0]
+    first = leaf_candidates(x, y, h, slack, active_leaves(rows, LEAF, ws.array("leaves_active", n_leaf, dtype=np.uint8)),
+                            ws=ws)
+    walked = walked_leaves(rows, first[0], first[1], LEAF, ws.array("leaves_walked", n_leaf, dtype=np.uint8))
+    return leaf_candidates(x, y, h, slack, walked, ws=ws)
+
+
+def gradient_buffers(ws, dsigma, want_gradient, want_xsph):
+    """The `out` of `leaf_gradient` in the workspace, with dsigma the continuity rate's array:
+    (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row when not wanted."""
+    n = dsigma.size
+    return (dsigma, ws.array("div", n), ws.array("vgrad", n if want_gradient else 1, (2, 2)),
+            ws.array("xsph", n if want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32), ws.array("vol", n))
+
+
+def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
+    """All time derivatives (module docstring); returns the `Derivs`."""
+    visc = params.visc
+    full = active is None or bool(active.all())
+    if full:
+        vx, vy, sigma = timer("hilbert_order", gas.reorder, ws, vx, vy, sigma)
+    rows = None if full else active.view(np.uint8)
+    x, y, m = gas.x, gas.y, gas.m
+    n = x.size
+    # the new values of the fields: into their own arrays when every row is new, else into
+    # scratch that is merged into them for the active rows
+    into = (lambda key: gas.output(key, ws)) if full else (lambda key: ws.array("blk_" + key, n))
+    h = smoothing_length(m, sigma, params.n_neighbours, params.h_max,
+                         ws.array("h_first", n) if params.summation else gas.output("h", ws))
+    need = None
+    if params.summation:
+        cand = candidates(rows, x, y, h, SLACK, ws, timer)
+        # Sigma of the neighbours of active particles, with a margin for the growth of h
+        if not full:
+            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0 + SLACK, ws.array("need", n, dtype=np.uint8))
+        nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)
+        sig_new = timer("leaf_density", leaf_density, x, y, m, h, *nb, need,
+                        out=into("sigma") if full else ws.array("sig_new", n))
+        if full:
+            sigma = sig_new
+        else:   # sigma = where(need, sig_new, sigma), in sigma's array (gas.sigma in summation)
+            np.copyto(sigma, sig_new, where=need.view(np.bool_))
+        h_old = h
+        h = smoothing_length(m, sigma, params.n_neighbours, params.h_max, gas.output("h", ws))
+        cand_walk = cand[0]
+        cand = reuse_candidates(cand, x, y, h_old, h, SLACK, ws)
+        if not full and cand[0] is not cand_walk:   # h grew by more than SLACK: a new walk
+            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
+        gas.sigma = sigma
+    else:
+        cand = candidates(rows, x, y, h, 0.0, ws, timer)
+        if not full:
+            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
+    gas.h = h
+    nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
+    want_gradient = needs_velocity_gradient(visc)
+    dsigma, div, vgrad, xsph, n_nb = timer(
+        "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, *nb, want_gradient, visc.xsph, need,
+        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph))
+    if not full:   # rows outside the support still enter the branch-free force sums (times 0)
+        zero_unless(need, div)
+    cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
+                              (ws.array("cs", n), ws.array("pressure", n)))
+    if visc.shear:
+        tau = timer("shear_tensor", shear_tensor, vgrad, params.nu, sigma, ws.array("tau", n, (3,)))
+    else:
+        tau = ws.array("tau", 1, (3,))
+        tau[:] = 0.0
+    ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb, visc,
+                         rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
+                                    ws.array("force_scratch", 5 * n).reshape(5, n)))
+    roche = roche_radii(params, bodies)
+    eps2 = (params.gas_softening * roche) ** 2
+    timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)
+    xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
+    if full:
+        gas.ax, gas.ay, gas.dsigma, gas.xsph_x, gas.xsph_y = ax, ay, dsigma, xs, ys
+    else:   # field = where(active, new, field)
+        for key, new in (("ax", ax), ("ay", ay), ("dsigma", dsigma), ("xsph_x", xs), ("xsph_y", ys)):
+            np.copyto(getattr(gas, key), new, where=active)
+    body_accelerations(bodies, params.feels_gas, params.delta, x, y, m, roche)
+    return Derivs(vx=vx, vy=vy, sigma=sigma, cs=cs, pressure=pressure, div=div, tau=tau, vsig=vsig, n_nb=n_nb,
+                  nb=nb, eps2=eps2, roche=roche, xsph=xsph, rows=n if full else int(np.count_nonzero(need)))

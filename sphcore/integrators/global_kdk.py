@@ -1,0 +1,76 @@
+"""One global timestep for every particle: kick-drift-kick leapfrog with predicted velocities.
+
+    v^{n+1/2} = v^n + dt/2 a^n,                  Sigma^{n+1/2} = Sigma^n + dt/2 dSigma^n
+    r^{n+1}   = r^n + dt (v^{n+1/2} + x dv_XSPH^n)
+    a^{n+1}   = a(r^{n+1}, v^{n+1/2} + dt/2 a^n, Sigma^{n+1/2} + dt/2 dSigma^n)
+    v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1},        Sigma^{n+1} = Sigma^{n+1/2} + dt/2 dSigma^{n+1}
+
+(the Sigma updates with continuity density only, as Sigma exp(dt dSigma/dt / Sigma)). Free
+bodies take the same kicks and drift (their forces depend on positions only, so this is the
+symplectic leapfrog); fixed-orbit bodies follow their Kepler orbit exactly. The timestep is
+dt = safety * min(min_i min(C_cour h_i / (c_i + h_i |div_i| + v_sig,i), C_force sqrt(h_i / |a_i|),
+C_visc h_i^2 / nu), the free bodies' limit). Every kick, drift and continuity update is made in
+place in the particle fields.
+"""
+import numpy as np
+
+from .. import failure
+from ..pointwise import axpy, drift
+from .common import advance_sigma, body_limit, dt_limits, particle_limits
+
+
+class GlobalKDK:
+    """The global-step integrator (module docstring; interface: `sphcore.integrators`)."""
+    name = "global"
+
+    def start(self, sim):
+        sim.dt_next = self.timestep(sim)
+
+    def dt_limits(self, sim):
+        return dt_limits(sim)
+
+    def timestep(self, sim):
+        """The next step: safety * the smallest limit; a step below integrator.dt_floor stops the run."""
+        dt = particle_limits(sim)
+        dt_gas = float(dt.min()) if dt.size else np.inf
+        dt_body = body_limit(sim)
+        dt = sim.params.integrator.safety * min(dt_gas, dt_body) if np.isfinite(dt_gas) else dt_body
+        failure.check_dt_floor(sim, dt)
+        return dt
+
+    def advance(self, sim):
+        dt = sim.dt_next
+        gas, b, ws = sim.gas, sim.bodies, sim.ws
+        summation = sim.params.summation
+        half = 0.5 * dt
+        n = gas.n
+        vx_half = axpy(gas.vx, half, gas.ax, gas.vx)
+        vy_half = axpy(gas.vy, half, gas.ay, gas.vy)
+        sig_half = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
+        gas.x = drift(gas.x, dt, vx_half, gas.xsph_x, gas.x)
+        gas.y = drift(gas.y, dt, vy_half, gas.xsph_y, gas.y)
+        free = sim.params.feels_gas
+        b.vx[free] += half * b.ax[free]
+        b.vy[free] += half * b.ay[free]
+        b.x[free] += dt * b.vx[free]
+        b.y[free] += dt * b.vy[free]
+        sim.t += dt
+        b.move_fixed(sim.t)
+        gas.vx, gas.vy, gas.sigma = vx_half, vy_half, sig_half
+        vx_pred = axpy(vx_half, half, gas.ax, ws.array("vx_pred", n))
+        vy_pred = axpy(vy_half, half, gas.ay, ws.array("vy_pred", n))
+        sig_pred = advance_sigma(summation, sig_half, gas.dsigma, half, ws, ws.array("sig_pred", n))
+        # the evaluation reorders the particles (v_half among them) and the predictions
+        sim.evaluate(vx_pred, vy_pred, sig_pred)
+        gas = sim.gas
+        sim.counters.updates += gas.n
+        sim.counters.evaluations += 1
+        gas.vx = axpy(gas.vx, half, gas.ax, gas.vx)
+        gas.vy = axpy(gas.vy, half, gas.ay, gas.vy)
+        gas.sigma = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
+        b.vx[free] += half * b.ax[free]
+        b.vy[free] += half * b.ay[free]
+        failure.check_energy(sim)
+        sim.step_count += 1
+        sim.remove_particles()
+        sim.dt_next = self.timestep(sim)

@@ -1,0 +1,220 @@
+"""Individual timesteps: hierarchical power-of-two steps, one cycle between synchronisation points.
+
+Each particle i makes KDK leapfrog steps of dt_max / 2^k_i (its rung). Times inside the cycle
+are integer ticks (2^TICK_BITS per cycle). At each substep (the next end of a particle step,
+or of a free body's step) all particles drift with their half-kicked velocity (+ XSPH) and the
+bodies make one KDK step; the particles whose step ends then ("active") get new forces and
+their closing half kick. Velocities and Sigma (continuity) of the others are predicted to the
+current time from their last derivatives, and their Sigma / divergence / stress / pressure are
+recomputed where an active particle needs them (the evaluation with `active`). An active
+particle then takes its new rung: the one of its timestep limit, at least the fastest rung
+among its candidate neighbours - wake_levels, and no slower than the current tick allows (a
+step starts at a multiple of its length); then its opening half kick. An inactive particle
+whose neighbour floor is now faster than its rung is woken (Saitoh & Makino 2009): its step is
+cut at the next tick of the floor rung, and its half kick is corrected to the shortened step.
+Accretion and the open boundaries are applied at every substep. At the end of the cycle all
+particles are synchronised (all active in the last substep: v, Sigma, a as in global stepping),
+and the rungs of the next cycle are assigned (`start`). The arrays are the workspace's buffers
+and the updates are made in place (the same numpy operations as the expressions in the
+comments).
+"""
+import math
+
+import numpy as np
+
+from .. import failure
+from ..physics.gravity import body_accelerations
+from ..physics.sinks import roche_radii
+from ..pointwise import drift, masked_min, zero_unless
+from ..sph.neighbours import LEAF
+from .common import advance_sigma, dt_limits, kick
+from .timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for, wake_up
+
+
+class Hierarchical:
+    """The individual-step integrator (module docstring; interface: `sphcore.integrators`).
+
+    wake_levels: a particle's rung may be at most this many levels slower than the fastest
+    rung among its candidate neighbours (a large value switches the wake-up off)."""
+    name = "individual"
+
+    def __init__(self, wake_levels=WAKE_LEVELS):
+        self.wake_levels = wake_levels
+        self.body_rung = 0   # rung of the free bodies in the current cycle
+
+    def dt_limits(self, sim):
+        return dt_limits(sim)
+
+    def _floor(self, sim, rung):
+        """The slowest rung each particle may have: fastest rung among its candidate
+        neighbours - wake_levels (`timestep.neighbour_rung_floor`)."""
+        cstart, cleaf = sim.derivs.nb[:2]
+        n, ws = rung.size, sim.ws
+        return neighbour_rung_floor(rung, cstart, cleaf, LEAF, self.wake_levels, ws.array("rung_floor", n, dtype=np.int64),
+                                    ws.array("rung_lmax", cstart.size, dtype=np.int64))
+
+    @staticmethod
+    def _rung_field(gas, ws):
+        """An int64 array for gas.rung's next value that does not overlap the current one."""
+        cur = gas.rung
+        return ws.spare("rung", cur) if cur is not None and cur.size == gas.n else \
+            ws.array("new_rung", gas.n, dtype=np.int64)
+
+    def start(self, sim):
+        """At a full synchronisation point (after an evaluation of all particles): the cycle
+        length dt_next = dt_max (`timestep.choose_dt_max`), every particle's rung k (step
+        dt_max / 2^k <= its limit), raised to within wake_levels of the fastest rung among its
+        candidate neighbours, and the free bodies' rung."""
+        gas, ws = sim.gas, sim.ws
+        dt, dt_body = dt_limits(sim)
+        n = dt.size
+        allv = dt
+        if np.isfinite(dt_body):
+            allv = ws.array("dt_all", n + 1)
+            allv[:n] = dt
+            allv[n] = dt_body
+        failure.check_dt_floor(sim, float(allv.min()))
+        dt_max = choose_dt_max(allv, sim.params.integrator.max_levels, ws=ws)
+        rung = rungs_for(dt, dt_max, ws)
+        floor = self._floor(sim, rung)
+        gas.rung = np.maximum(rung, floor, out=self._rung_field(gas, ws))
+        self.body_rung = int(rungs_for(np.array([dt_body]), dt_max)[0]) if np.isfinite(dt_body) else 0
+        sim.dt_next = dt_max
+
+    def advance(self, sim):
+        """One cycle t -> t + dt_max (module docstring)."""
+        gas, b, ws = sim.gas, sim.bodies, sim.ws
+        summation = sim.params.summation
+        full_ticks = 1 << TICK_BITS
+        dt_max = sim.dt_next
+        tick = math.ldexp(dt_max, -TICK_BITS)
+        t_start = sim.t
+        n = gas.n
+        # length = 2^(TICK_BITS - rung); t0 = 0, t1 = length; half = tick length / 2
+        length = np.subtract(TICK_BITS, gas.rung, out=ws.array("length", n, dtype=np.int64))
+        np.left_shift(1, length, out=length)
+        gas.t0 = ws.array("cycle_t0", n, dtype=np.int64)
+        gas.t0[:] = 0
+        gas.t1 = ws.array("cycle_t1", n, dtype=np.int64)
+        gas.t1[:] = length
+        half = np.multiply(0.5 * tick, length, out=ws.array("half", n))
+        kick(gas.vx, half, gas.ax, ws)
+        kick(gas.vy, half, gas.ay, ws)
+        gas.sigma = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
+        free = sim.params.feels_gas
+        body_len = 1 << (TICK_BITS - self.body_rung)
+        tnow = 0
+        while True:
+            gas = sim.gas
+            n = gas.n
+            t_next = int(gas.t1.min())
+            if free.any():
+                t_next = min(t_next, (tnow // body_len + 1) * body_len)
+            dt_sub = (t_next - tnow) * tick
+            bh = 0.5 * dt_sub
+            drift(gas.x, dt_sub, gas.vx, gas.xsph_x, gas.x)   # x + dt (v + XSPH), in place
+            drift(gas.y, dt_sub, gas.vy, gas.xsph_y, gas.y)
+            b.vx[free] += bh * b.ax[free]
+            b.vy[free] += bh * b.ay[free]
+            b.x[free] += dt_sub * b.vx[free]
+            b.y[free] += dt_sub * b.vy[free]
+            tnow = t_next
+            sim.t = t_start + dt_max if tnow == full_ticks else t_start + tnow * tick
+            b.move_fixed(sim.t)
+            # velocities and Sigma at the current time: offset from the middle of each step,
+            # tau = (tnow - (t0 + t1) / 2) tick; v_pred = v + tau a
+            mid = np.add(gas.t0, gas.t1, out=ws.array("mid", n, dtype=np.int64))
+            tau = np.multiply(0.5, mid, out=ws.array("time_offset", n))
+            np.subtract(tnow, tau, out=tau)
+            np.multiply(tau, tick, out=tau)
+            vx_pred = np.multiply(tau, gas.ax, out=ws.array("vx_pred", n))
+            np.add(gas.vx, vx_pred, out=vx_pred)
+            vy_pred = np.multiply(tau, gas.ay, out=ws.array("vy_pred", n))
+            np.add(gas.vy, vy_pred, out=vy_pred)
+            sig_pred = advance_sigma(summation, gas.sigma, gas.dsigma, tau, ws, ws.array("sig_pred", n))
+            active = np.equal(gas.t1, tnow, out=ws.array("active", n, dtype=np.bool_))
+            if active.any():
+                d = sim.evaluate(vx_pred, vy_pred, sig_pred, active)
+                vx_pred, vy_pred = d.vx, d.vy
+                sim.counters.gradient_rows += d.rows
+            else:   # a substep of the free bodies only: their accelerations
+                body_accelerations(b, free, sim.params.delta, gas.x, gas.y, gas.m, roche_radii(sim.params, b))
+            gas = sim.gas
+            n = gas.n
+            n_active = int(np.count_nonzero(active))
+            sim.counters.updates += n_active
+            sim.counters.evaluations += 1
+            # closing half kick of the active: half = where(active, tick (t1 - t0) / 2, 0)
+            span = np.subtract(gas.t1, gas.t0, out=ws.array("mid", n, dtype=np.int64))
+            half = np.multiply(0.5 * tick, span, out=ws.array("half", n))
+            zero_unless(active, half)
+            kick(gas.vx, half, gas.ax, ws)
+            kick(gas.vy, half, gas.ay, ws)
+            if not summation:   # sigma = where(active, advance(sigma, half), sigma)
+                np.copyto(gas.sigma, advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, ws.array("sig_adv", n)),
+                          where=active)
+            b.vx[free] += bh * b.ax[free]
+            b.vy[free] += bh * b.ay[free]
+            if tnow == full_ticks:
+                break
+            if n_active:
+                self._new_rungs(sim, tnow, active)
+                for hook in sim.hooks.on_substep:
+                    hook(sim, tnow)
+            # the velocities now: the active ones are synchronised, the others predicted
+            np.copyto(vx_pred, gas.vx, where=active)
+            np.copyto(vy_pred, gas.vy, where=active)
+            sim.remove_particles((vx_pred, vy_pred))
+        gas = sim.gas
+        gas.t0 = gas.t1 = None
+        failure.check_energy(sim)
+        sim.step_count += 1
+        sim.remove_particles()
+        self.start(sim)
+
+    def _new_rungs(self, sim, tnow, active):
+        """Rungs, step ends and opening half kicks of the particles active at tick tnow, then the
+        wake-up of inactive particles whose neighbours became too fast (module docstring)."""
+        gas, ws = sim.gas, sim.ws
+        n = gas.n
+        tick = math.ldexp(sim.dt_next, -TICK_BITS)
+        dt, _ = dt_limits(sim)
+        failure.check_dt_floor(sim, masked_min(dt, active))
+        rung = self._rung_field(gas, ws)
+        rung[:] = gas.rung
+        k_sync = TICK_BITS - ((tnow & -tnow).bit_length() - 1)   # slowest rung with a step starting now
+        # rung[active] = max(rungs_for(dt[active]), k_sync)
+        k = rungs_for(dt, sim.dt_next, ws)
+        np.maximum(k, k_sync, out=k)
+        np.copyto(rung, k, where=active)
+        floor = self._floor(sim, rung)
+        # rung[active] = max(rung, min(floor, TICK_BITS))[active]
+        np.minimum(floor, TICK_BITS, out=floor)
+        np.copyto(rung, np.maximum(rung, floor, out=floor), where=active)
+        length = np.subtract(TICK_BITS, rung, out=ws.array("length", n, dtype=np.int64))
+        np.left_shift(1, length, out=length)
+        np.copyto(gas.t0, tnow, where=active)
+        np.copyto(gas.t1, np.add(length, tnow, out=ws.array("t1_new", n, dtype=np.int64)), where=active)
+        half = np.multiply(0.5 * tick, length, out=ws.array("half", n))
+        zero_unless(active, half)
+        kick(gas.vx, half, gas.ax, ws)
+        kick(gas.vy, half, gas.ay, ws)
+        summation = sim.params.summation
+        if not summation:
+            np.copyto(gas.sigma, advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, ws.array("sig_adv", n)),
+                      where=active)
+        # wake-up: the active particles' new rungs raise the floor of their inactive neighbours
+        floor = self._floor(sim, rung)
+        np.minimum(floor, TICK_BITS, out=floor)
+        wake = np.greater(floor, rung, out=ws.array("wake", n, dtype=np.bool_))
+        np.logical_and(wake, np.logical_not(active, out=ws.array("inactive", n, dtype=np.bool_)), out=wake)
+        if wake.any():   # the step of a woken particle is cut at the next tick of its floor rung
+            cut = ws.array("wake_cut", n)
+            woken = wake_up(wake, floor, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.x, gas.y, gas.ax, gas.ay,
+                            tnow, tick, cut)
+            if woken and not summation:   # Sigma back by the half kick's continuity step (rare)
+                k_woken = int(np.count_nonzero(wake))
+                gas.sigma[wake] = advance_sigma(summation, gas.sigma[wake], gas.dsigma[wake], -cut[wake], ws,
+                                                np.empty(k_woken))
+            sim.counters.woken += woken
+        gas.rung = rung

@@ -1,0 +1,151 @@
+"""The run's parameters in code units, derived once from the validated configuration.
+
+`RunParams.from_config(cfg)` converts the physical-unit tree of `config.validate` (AU, yr, Msun,
+Mjup, cm^2/s) to code units (G = 1, AU, Msun, yr/2pi; `units.py`) and freezes it. The step and
+the physics read only this record, never the configuration tree; the configuration itself is
+kept by the run for restart files (`io.config_to_attr`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import config as config_mod, units
+from .physics.viscosity import ViscositySwitches, switches_from_config
+
+
+@dataclass(frozen=True)
+class PlanetParams:
+    """One planet as configured (`config.PLANET_DEFAULTS`), mass in code units."""
+    mass: float              # initial (and, for accretion 'fixed', constant) mass [Msun]
+    a: float                 # initial semi-major axis [AU]
+    e: float                 # initial eccentricity
+    phase: float             # initial azimuth [rad]
+    orbit: str               # 'fixed' (prescribed Kepler orbit) or 'free' (integrated)
+    accretion: str           # 'fixed', 'growing' or 'none'
+    accretion_radius: float  # accretion zone [Roche radii]
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """Timestep criteria and the choice of integrator (`config.DEFAULTS['integrator']`)."""
+    courant: float
+    force: float
+    viscous: float
+    safety: float
+    body_steps_per_orbit: int
+    dt_floor: float          # [code time]
+    individual: bool
+    max_levels: int
+
+
+@dataclass(frozen=True)
+class Output:
+    """Output cadence, all times in code units."""
+    time_unit: float         # one output time unit [code time]
+    time_unit_name: str      # 'orbits', 'yr' or 's'
+    record_every: float
+    profile_every: float
+    checkpoint_every: float
+    progress_every: float    # [s of wall time]
+    map_times: tuple         # [code time], ascending
+    map_pixels: int
+    map_extent: tuple        # (x0, x1, y0, y1) [AU]
+    r_edges: np.ndarray      # radial bin edges of the profiles [AU] (read-only)
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """Everything the step needs, in code units (module docstring)."""
+    setup: str
+    m_star: float
+    h_over_r: float
+    visc: ViscositySwitches  # the viscous terms and their coefficients (physics/viscosity.py)
+    nu: float                # kinematic shear viscosity [code]
+    summation: bool          # summation density (else the continuity equation)
+    n_neighbours: float
+    h_max: float
+    gas_softening: float     # planet potential softening felt by gas [Roche radii]
+    delta: float             # softening of the gas force on a free planet [AU]
+    planets: tuple           # PlanetParams, one per planet
+    feels_gas: np.ndarray    # per body (star first): integrated, feels the gas (read-only)
+    r_in: float              # open boundaries [AU]
+    r_out: float
+    integrator: Integrator
+    output: Output
+
+    @property
+    def n_planets(self):
+        return len(self.planets)
+
+    @property
+    def star_free(self):
+        return bool(self.feels_gas[0])
+
+    @property
+    def cs2_coeff(self):
+        """(H/r)^2 G M_star: c_s^2 = cs2_coeff / r for the locally isothermal disc."""
+        return self.h_over_r ** 2 * self.m_star
+
+    @classmethod
+    def from_config(cls, c: dict) -> "RunParams":
+        vis = c["viscosity"]
+        nu = units.nu_cgs_to_code(vis["nu"])
+        switches = switches_from_config(vis, nu)
+        planets = tuple(PlanetParams(mass=p["mass"] * units.MJUP_MSUN, a=p["a"], e=p["e"], phase=p["phase"],
+                                     orbit=p["orbit"], accretion=p["accretion"],
+                                     accretion_radius=p["accretion_radius"]) for p in c["planets"])
+        star_free = any(p.orbit == "free" for p in planets)
+        feels_gas = np.array([star_free] + [p.orbit == "free" for p in planets])
+        feels_gas.flags.writeable = False
+        if c["setup"] == "disc":
+            d = c["disc"]
+            r_in, r_out = d["boundary_in"] or d["r_in"], d["boundary_out"] or d["r_out"]
+        else:
+            r0 = c["ring"]["r0"]
+            r_in, r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
+        it = c["integrator"]
+        integ = Integrator(courant=it["courant"], force=it["force"], viscous=it["viscous"], safety=it["safety"],
+                           body_steps_per_orbit=it["body_steps_per_orbit"],
+                           dt_floor=units.years_to_code(it["dt_floor"]), individual=it["individual"],
+                           max_levels=it["max_levels"])
+        return cls(setup=c["setup"], m_star=c["star_mass"], h_over_r=c["eos"]["h_over_r"], visc=switches, nu=nu,
+                   summation=c["sph"]["density"] == "summation", n_neighbours=float(c["sph"]["n_neighbours"]),
+                   h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
+                   delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
+                   integrator=integ, output=_output(c, r_in, r_out))
+
+
+def _time_unit(c):
+    out = c["output"]
+    unit = out["time_unit"]
+    if unit == "yr":
+        return units.YR_CODE
+    if unit == "s":
+        return units.seconds_to_code(1.0)
+    m_star = c["star_mass"]
+    if out["t_ref_radius"] > 0:
+        r_ref, m_tot = out["t_ref_radius"], m_star
+    elif c["setup"] == "ring":
+        r_ref, m_tot = c["ring"]["r0"], m_star
+    elif c["planets"]:
+        r_ref = c["planets"][0]["a"]
+        m_tot = m_star + c["planets"][0]["mass"] * units.MJUP_MSUN
+    else:
+        raise config_mod.ConfigError("output.t_ref_radius: needed for time_unit 'orbits' without planets")
+    return units.orbital_period(r_ref, m_tot)
+
+
+def _output(c, r_in, r_out):
+    out = c["output"]
+    u = _time_unit(c)
+    r_lo = out["profile_r_min"] or r_in
+    r_hi = out["profile_r_max"] or r_out
+    r_edges = np.linspace(r_lo, r_hi, out["profile_bins"] + 1)
+    r_edges.flags.writeable = False
+    half = r_out if c["setup"] == "disc" else min(r_out, 2.5 * c["ring"]["r0"])
+    return Output(time_unit=u, time_unit_name=out["time_unit"], record_every=out["record_every"] * u,
+                  profile_every=out["profile_every"] * u, checkpoint_every=out["checkpoint_every"] * u,
+                  progress_every=out["progress_every"], map_times=tuple(t * u for t in sorted(out["map_times"])),
+                  map_pixels=out["map_pixels"], map_extent=(-half, half, -half, half), r_edges=r_edges)

@@ -1,0 +1,77 @@
+"""Where particles leave the run: accretion onto the planets and the open boundaries.
+
+- Roche radius (Eggleton 1983, paper eq. 24) of each planet with the current separation from
+  the star; with a fixed orbit and the 'fixed' accretion model the planet's Roche lobe stays
+  as at the start (its initial mass), as in the paper.
+- Accretion: a particle closer than accretion_radius * r_Roche to planet k is removed; in the
+  'growing' model its mass and momentum go to the planet, in 'fixed' the planet's mass stays;
+  every accreted mass is recorded with its time (`Ledger.events`).
+- Open boundaries: particles inside r_in or outside r_out (distance to the star) are removed,
+  their mass recorded per boundary, so that disc + accreted + lost = initial to round-off.
+"""
+import math
+
+import numpy as np
+
+from ..analytic import eggleton_roche_radius
+from ..pointwise import boundary_codes, indices_of, mark_within
+
+
+def roche_radii(params, bodies):
+    """Eggleton Roche radius of each body (0 for the star), with the current separation."""
+    out = np.zeros(1 + params.n_planets)
+    for k, pl in enumerate(params.planets, start=1):
+        m_p = bodies.m[k]
+        if pl.accretion == "fixed" and pl.orbit == "fixed":
+            m_p = pl.mass   # the Roche lobe stays as at the start
+        sep = math.hypot(bodies.x[k] - bodies.x[0], bodies.y[k] - bodies.y[0])
+        out[k] = eggleton_roche_radius(m_p / bodies.m[0], sep)
+    return out
+
+
+def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_removal=()):
+    """Accrete and apply the open boundaries (module docstring); returns the number removed.
+
+    vel: the gas velocities (vx, vy) at time t if gas.vx, gas.vy are not (individual steps:
+    the half-kicked velocities of particles in the middle of their step). derivs: the last
+    evaluation's results, whose per-particle arrays are compacted with the particles (the next
+    timestep reads them with gas.h, gas.ax, gas.ay). on_removal: callables f(code), called
+    with the removal code of every particle (0 kept, 1 inner boundary, 2 outer, 2 + k accreted
+    by planet k) before anything is changed."""
+    n = gas.n
+    vx_now, vy_now = vel if vel is not None else (gas.vx, gas.vy)
+    code = ws.array("removal_code", n, dtype=np.uint8)
+    index = ws.array("removal_index", n, dtype=np.int64)
+    removed = boundary_codes(gas.x, gas.y, bodies.x[0], bodies.y[0], params.r_in ** 2, params.r_out ** 2, code)
+    roche = roche_radii(params, bodies)
+    zones = []
+    for k, pl in enumerate(params.planets, start=1):
+        if pl.accretion == "none":
+            continue
+        ra = pl.accretion_radius * roche[k]
+        if mark_within(gas.x, gas.y, bodies.x[k], bodies.y[k], ra * ra, code, 2 + k):
+            zones.append((k, pl))
+    removed += len(zones)
+    if not removed:
+        return 0
+    for hook in on_removal:
+        hook(code)
+    ledger.lost_inner += float(gas.m[indices_of(code, 1, index)].sum())
+    ledger.lost_outer += float(gas.m[indices_of(code, 2, index)].sum())
+    for k, pl in zones:
+        hit = indices_of(code, 2 + k, index)
+        dm = float(gas.m[hit].sum())
+        if pl.accretion == "growing":
+            mom_x = bodies.m[k] * bodies.vx[k] + float(np.sum(gas.m[hit] * vx_now[hit]))
+            mom_y = bodies.m[k] * bodies.vy[k] + float(np.sum(gas.m[hit] * vy_now[hit]))
+            bodies.m[k] += dm
+            bodies.vx[k], bodies.vy[k] = mom_x / bodies.m[k], mom_y / bodies.m[k]
+        bodies.accreted[k] += dm
+        ledger.events["time"].append(t)
+        ledger.events["planet"].append(k - 1)
+        ledger.events["mass"].append(dm)
+    # in place (stable), the last evaluation's per-particle values with the particles
+    if derivs is not None:
+        derivs.compact(code, n)
+    gas.compact(code)
+    return removed
