@@ -20,6 +20,12 @@ import time
 from pathlib import Path
 
 
+def particle_fields(sim):
+    """The particle arrays of a run by name (`Simulation.gas`; trees before the state split: `sim.p`)."""
+    gas = getattr(sim, "gas", None)
+    return dict(gas.arrays()) if gas is not None else dict(sim.p)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("trees", nargs="+", help="checkouts of the repository to compare")
@@ -53,9 +59,10 @@ def main():
             t0 = time.perf_counter()
             sim.step()
             wall[k] += time.perf_counter() - t0
-    ref = sims[0].p
+    ref = particle_fields(sims[0])
     for k, tree in enumerate(a.trees):
-        same = set(sims[k].p) == set(ref) and all(np.array_equal(sims[k].p[q], ref[q]) for q in ref)
+        fields = particle_fields(sims[k])
+        same = set(fields) == set(ref) and all(np.array_equal(fields[q], ref[q]) for q in ref)
         print(f"{tree}: {1e3 * wall[k] / a.steps:.1f} ms/step wall, ratio to the first {wall[k] / wall[0]:.3f}, "
               f"state bitwise the first's: {same}")
     shutil.rmtree(tmp, ignore_errors=True)

@@ -33,7 +33,8 @@ def test_energy_ratio_is_bitwise_the_numpy_expression():
 
 
 def test_pointwise_kernels_are_bitwise_the_numpy_expressions():
-    from sphcore.pointwise import axpy, drift, gathered, isothermal, smoothing_length
+    from sphcore.physics.eos import isothermal
+    from sphcore.pointwise import axpy, drift, gathered, smoothing_length
     rng = np.random.default_rng(6)
     a, b, c = (rng.standard_normal(3001) for _ in range(3))
     assert np.array_equal(axpy(a, 0.37, b), a + 0.37 * b)

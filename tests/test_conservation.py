@@ -1,4 +1,4 @@
-"""Internal (hydrodynamic) forces of sphcore.hydro conserve linear momentum to round-off, and
+"""Internal (hydrodynamic) forces of sphcore.sph.reference conserve linear momentum to round-off, and
 angular momentum exactly for the central pair forces (pressure, bulk viscosity, Monaghan-Gingold)
 and closely for the Flebbe shear stress (not a central force: its spurious net torque is a
 discretisation error that falls with resolution; measured below).
@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 from sphcore import units
-from sphcore.hydro import density_sum, force_pass, gradient_pass, shear_tensor
+from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
+from sphcore.sph.reference import density_sum, force_pass, gradient_pass
 from sphcore.initial import disc_particles
-from sphcore.neighbours import morton_order, neighbour_list
+from sphcore.sph.neighbours import morton_order, neighbour_list
 
 H_OVER_R = 0.05
 NU = units.nu_cgs_to_code(1.0e15)       # nu0 of the paper in code units (2.2e-5)
@@ -63,7 +64,8 @@ def hydro_accel(s, pressure="none", shear=False, bulk=False, mg=False, alpha=1.0
     p = cs ** 2 * s["sigma"] if pressure != "none" else np.zeros(n)
     tau = s["tau"] if shear else np.zeros((1, 3))
     ax, ay, _ = force_pass(s["x"], s["y"], s["vx"], s["vy"], s["m"], s["sigma"], s["h"], p, s["div"], tau, cs,
-                           s["start"], s["nbr"], shear, bulk, 0.5, mg, alpha, beta)
+                           s["start"], s["nbr"], ViscositySwitches(shear=shear, bulk=bulk, bulk_f=0.5, xsph=False,
+                                                                   xsph_x=0.0, mg=mg, mg_alpha=alpha, mg_beta=beta))
     return ax, ay
 
 

@@ -4,7 +4,7 @@ corrupt restart file under its final name.
 
 - Term diagnosis: each force term is sabotaged in turn (an infinite coefficient or a NaN input
   of that term only); the error must name that term, found by re-evaluating the passes one
-  term at a time for the offending particle (`Simulation._term_report`).
+  term at a time for the offending particle (`failure.term_report`).
 - Energy blow-up: a particle kicked to 20x its Kepler speed (v^2 r / G M = 400 > 100) stops
   the step with the particle's id.
 - Last good checkpoint: a run that fails after writing restart files leaves every file byte-
@@ -14,6 +14,7 @@ corrupt restart file under its final name.
   temporary file appears. Every `restart_*.nc` then verifies, the temporary file is ignored,
   and the newest good file resumes.
 """
+import dataclasses
 import hashlib
 import math
 import os
@@ -26,7 +27,7 @@ import time
 import numpy as np
 import pytest
 
-from sphcore import io
+from sphcore import failure, io, units
 from sphcore.config import validate
 from sphcore.simulation import Simulation, SimulationError
 
@@ -49,25 +50,33 @@ def new_sim(**viscosity):
     return Simulation.from_config(validate(user), **QUIET)
 
 
+def _change(sim, **fields):
+    """Change run parameters (code units) of a running simulation."""
+    sim.params = dataclasses.replace(sim.params, **fields)
+
+
+def _change_viscosity(sim, **fields):
+    _change(sim, visc=sim.params.visc._replace(**fields))
+
+
 def _break_pressure(sim):
-    sim.h_over_r = math.nan            # cs^2 = NaN: only the pressure uses it (MG is off)
+    _change(sim, h_over_r=math.nan)     # cs^2 = NaN: only the pressure uses it (MG is off)
 
 
 def _break_shear(sim):
-    sim.nu = math.inf                   # tau = inf nu Sigma s: only the shear force uses it
+    _change(sim, nu=math.inf)           # tau = inf nu Sigma s: only the shear force uses it
 
 
 def _break_bulk(sim):
-    sim.cfg["viscosity"]["bulk_f"] = math.inf   # zeta_ij = inf for approaching, converging pairs
+    _change_viscosity(sim, bulk_f=math.inf)   # zeta_ij = inf for approaching, converging pairs
 
 
 def _break_mg(sim):
-    sim.want_mg = True
-    sim.cfg["viscosity"].update(mg_alpha=0.0, mg_beta=math.inf)
+    _change_viscosity(sim, mg=True, mg_alpha=0.0, mg_beta=math.inf)
 
 
 def _break_gravity(sim):
-    sim.b["m"][1] = math.nan            # the planet's mass: only gravity uses it
+    sim.bodies.m[1] = math.nan          # the planet's mass: only gravity uses it
 
 
 @pytest.mark.parametrize("term, sabotage", [
@@ -94,8 +103,8 @@ def test_nonfinite_state_names_quantity_and_particle():
     sim = new_sim()
     sim.step()
     j = 17
-    pid = int(sim.p["pid"][j])
-    sim.p["vx"][j] = math.nan
+    pid = int(sim.gas.pid[j])
+    sim.gas.vx[j] = math.nan
     with pytest.raises(SimulationError) as err:
         sim.step()
     # the NaN has spread to the neighbours' derivatives, but the particle where it entered is named
@@ -106,11 +115,11 @@ def test_nonfinite_state_names_quantity_and_particle():
 def test_energy_blow_up_stops_with_the_particle():
     sim = new_sim()
     sim.step()
-    p, j = sim.p, 42
-    pid = int(p["pid"][j])
-    r = math.hypot(p["x"][j], p["y"][j])
-    v_kep = math.sqrt(sim.m_star / r)
-    p["vx"][j], p["vy"][j] = -20 * v_kep * p["y"][j] / r, 20 * v_kep * p["x"][j] / r   # ratio 400
+    g, j = sim.gas, 42
+    pid = int(g.pid[j])
+    r = math.hypot(g.x[j], g.y[j])
+    v_kep = math.sqrt(sim.params.m_star / r)
+    g.vx[j], g.vy[j] = -20 * v_kep * g.y[j] / r, 20 * v_kep * g.x[j] / r   # ratio 400
     with pytest.raises(SimulationError) as err:
         sim.step()
     msg = str(err.value)
@@ -121,8 +130,8 @@ def test_normal_steps_far_below_the_energy_threshold():
     sim = new_sim()
     for _ in range(20):
         sim.step()
-    ratio, _ = sim._energy_ratio()
-    assert 0.5 < ratio < 0.1 * sim.max_energy_ratio
+    ratio, _ = sim.energy_ratio()
+    assert 0.5 < ratio < 0.1 * failure.MAX_ENERGY_RATIO
 
 
 def _snapshot(folder):
@@ -153,11 +162,11 @@ def test_failure_keeps_last_good_checkpoint_untouched(tmp_path):
 
 
 SABOTAGED_CLI = textwrap.dedent("""
-    import math, sys
+    import dataclasses, math, sys
     from sphcore import cli, simulation
     original = simulation.Simulation.step
     def step(self):                   # the resumed run breaks the pressure in its first step
-        self.h_over_r = math.nan
+        self.params = dataclasses.replace(self.params, h_over_r=math.nan)
         return original(self)
     simulation.Simulation.step = step
     sys.exit(cli.main(sys.argv[1:]))
@@ -187,7 +196,7 @@ def test_cli_failure_exit_code_and_kept_file(tmp_path):
 
 WRITER = textwrap.dedent("""
     import os, sys, time
-    from sphcore import io
+    from sphcore import failure, io, units
     from sphcore.simulation import Simulation
     folder, mode = sys.argv[1], sys.argv[2]
     if mode == "hold":                # on the third rename, stop with the complete temporary file
@@ -219,7 +228,7 @@ def _check_folder_after_kill(folder):
     assert path == files[-1]
     resumed = Simulation.from_dataset(ds, **QUIET)
     resumed.step()
-    assert np.all(np.isfinite(resumed.p["x"]))
+    assert np.all(np.isfinite(resumed.gas.x))
 
 
 def test_sigkill_mid_write_leaves_no_corrupt_file(tmp_path):
@@ -258,13 +267,13 @@ def test_sigkill_mid_write_leaves_no_corrupt_file(tmp_path):
 
 def test_no_particles_left_stops_explicitly():
     sim = new_sim()
-    sim.r_in = 100.0                     # every particle is now inside the inner boundary
+    _change(sim, r_in=100.0)             # every particle is now inside the inner boundary
     with pytest.raises(SimulationError, match="no particles left at step 1"):
         sim.step()
 
 
 def test_timestep_below_floor_stops_explicitly():
     sim = new_sim()
-    sim.cfg["integrator"]["dt_floor"] = 1.0e3
+    _change(sim, integrator=dataclasses.replace(sim.params.integrator, dt_floor=units.years_to_code(1.0e3)))
     with pytest.raises(SimulationError, match=r"below the floor .* \(integrator.dt_floor\) at step 1"):
         sim.step()

@@ -29,11 +29,12 @@ def _run(with_planet):
                    "progress_every": 1e9},
     })
     sim = Simulation.from_config(cfg, log=lambda msg: None)
-    while sim.t < ORBITS * sim.time_unit:
+    while sim.t < ORBITS * sim.params.output.time_unit:
         sim.step()
-        sim._outputs_due()
-    r = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
-    return r, np.array(sim.profiles["sigma_sph"]), sim
+        sim.recorder.due(sim)
+    edges = sim.params.output.r_edges
+    r = 0.5 * (edges[1:] + edges[:-1])
+    return r, np.array(sim.recorder.profiles["sigma_sph"]), sim
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +53,7 @@ def test_fixed_jupiter_opens_a_gap(gap_runs):
     # far from the planet the disc stays close to its planet-free twin (measured 0.88, 0.91, 1.08)
     assert np.all(np.abs(ratio[far] - 1.0) < 0.3)
     # the planet accreted, and the mass budget closes to round-off
-    accreted = sim.b["accreted"][1]
+    accreted = sim.bodies.accreted[1]
     assert accreted > 0
-    budget = sim.p["m"].sum() + accreted + sim.lost_inner + sim.lost_outer
+    budget = sim.gas.m.sum() + accreted + sim.ledger.lost_inner + sim.ledger.lost_outer
     assert abs(budget - sim.mass_initial) < 1e-13 * sim.mass_initial

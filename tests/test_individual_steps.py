@@ -1,4 +1,4 @@
-"""Individual (hierarchical power-of-two) timesteps: `integrator.individual` (Simulation._step_block).
+"""Individual (hierarchical power-of-two) timesteps: `integrator.individual` (integrators/hierarchical.py).
 
 Physical facts checked with individual steps, each against global stepping on the same setup:
 Kepler orbits of (nearly) pressureless test particles keep energy and angular momentum, the mass
@@ -12,12 +12,11 @@ import copy
 import numpy as np
 import pytest
 
-import sphcore.simulation as simulation
 from sphcore import io, ringtest
 from sphcore.config import validate
-from sphcore.neighbours import LEAF
+from sphcore.integrators.timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for
 from sphcore.simulation import Simulation
-from sphcore.timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for
+from sphcore.sph.neighbours import LEAF
 
 from test_restart import USER, USER_FREE, T, T_FREE, assert_same_run, run_to
 
@@ -31,7 +30,7 @@ def with_integrator(user, **integrator):
 
 
 def by_pid(sim, key):
-    return sim.p[key][np.argsort(sim.p["pid"])]
+    return getattr(sim.gas, key)[np.argsort(sim.gas.pid)]
 
 
 # ---------------------------------------------------------------------------------- rung helpers
@@ -68,9 +67,9 @@ def test_global_stepping_is_the_default_and_unchanged():
     sim = Simulation.from_config(cfg, **QUIET)
     for _ in range(5):
         sim.step()
-    assert "rung" not in sim.p and "rung" not in sim.to_dataset()
+    assert sim.gas.rung is None and "gas_rung" not in sim.to_dataset()
     # one update per particle and step: between 5 x the final and 5 x the initial count
-    assert 5 * sim.p["x"].size <= sim.updates <= 5 * 1000 and sim.evaluations == 5
+    assert 5 * sim.gas.n <= sim.counters.updates <= 5 * 1000 and sim.counters.evaluations == 5
 
 
 def test_single_level_equals_global_stepping_bitwise():
@@ -81,7 +80,7 @@ def test_single_level_equals_global_stepping_bitwise():
     for _ in range(20):
         g.step()
         s.step()
-    assert s.t == g.t and s.updates == g.updates
+    assert s.t == g.t and s.counters.updates == g.counters.updates
     for key in ("x", "y", "vx", "vy", "sigma", "h", "ax", "ay"):
         assert np.array_equal(by_pid(g, key), by_pid(s, key)), key
 
@@ -100,7 +99,7 @@ def kepler_config(individual):
 
 def kepler_invariants(sim):
     x, y, vx, vy = (by_pid(sim, k) for k in ("x", "y", "vx", "vy"))
-    return 0.5 * (vx * vx + vy * vy) - sim.m_star / np.hypot(x, y), x * vy - y * vx
+    return 0.5 * (vx * vx + vy * vy) - sim.params.m_star / np.hypot(x, y), x * vy - y * vx
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +108,7 @@ def kepler_runs():
     for individual in (False, True):
         sim = Simulation.from_config(kepler_config(individual), **QUIET)
         e0, l0 = kepler_invariants(sim)
-        while sim.t < sim.time_unit:   # one orbit at 1 AU
+        while sim.t < sim.params.output.time_unit:   # one orbit at 1 AU
             sim.step()
         e1, l1 = kepler_invariants(sim)
         out[individual] = (sim, np.max(np.abs(e1 / e0 - 1)), np.max(np.abs(l1 / l0 - 1)))
@@ -119,8 +118,8 @@ def kepler_runs():
 def test_kepler_orbits_keep_energy_and_angular_momentum(kepler_runs):
     sim, d_e, d_l = kepler_runs[True]
     g, d_e_g, d_l_g = kepler_runs[False]
-    assert sim.p["x"].size == g.p["x"].size == 800   # nobody left the disc
-    assert np.bincount(sim.p["rung"]).size >= 3       # several rungs in use
+    assert sim.gas.n == g.gas.n == 800   # nobody left the disc
+    assert np.bincount(sim.gas.rung).size >= 3       # several rungs in use
     # measured: max |dE/E| 4.6e-5 (global 8.0e-5: its steps are all the smallest one, but the
     # weak pressure forces differ); bound 3e-4, and at most 3x the global error
     assert d_e < 3e-4 and d_e < 3 * d_e_g
@@ -128,7 +127,7 @@ def test_kepler_orbits_keep_energy_and_angular_momentum(kepler_runs):
     # (its drift is corrected): measured 1.2e-8 (global 9e-9, from the pressure forces); bound 1e-7
     assert d_l < 1e-7
     # fewer particle updates: measured 9374 vs 23200
-    assert sim.updates < 0.6 * g.updates
+    assert sim.counters.updates < 0.6 * g.counters.updates
 
 
 # ---------------------------------------------------------------------------------- wake-up, mass
@@ -139,45 +138,45 @@ WAKE_USER = {
     "output": {"progress_every": 1e9, "checkpoint_every": 1e9}}
 
 
-def run_checking_wakeup(monkeypatch, wake_levels):
-    """0.3 orbits of a 3 Mjup planet on an eccentric orbit (e = 0.5) through the disc; after the
-    rung update of every substep, count the particles whose step ends later than the next
-    synchronisation point of (fastest candidate-neighbour rung - WAKE_LEVELS)."""
-    monkeypatch.setattr(simulation, "WAKE_LEVELS", wake_levels)
-    orig = Simulation._new_rungs
+def run_checking_wakeup(wake_levels):
+    """0.3 orbits of a 3 Mjup planet on an eccentric orbit (e = 0.5) through the disc, with the
+    integrator's wake-up lag set to wake_levels; after the rung update of every substep, count
+    the particles whose step ends later than the next synchronisation point of (fastest
+    candidate-neighbour rung - WAKE_LEVELS)."""
     late = [0, 0]
 
-    def checked(self, tnow, active):
-        orig(self, tnow, active)
-        p = self.p
-        cstart, cleaf = self._terms_input[11][:2]
-        floor = np.clip(neighbour_rung_floor(p["rung"], cstart, cleaf, LEAF, WAKE_LEVELS), 0, TICK_BITS)
+    def checked(sim, tnow):
+        g = sim.gas
+        cstart, cleaf = sim.derivs.nb[:2]
+        floor = np.clip(neighbour_rung_floor(g.rung, cstart, cleaf, LEAF, WAKE_LEVELS), 0, TICK_BITS)
         flen = np.left_shift(np.int64(1), TICK_BITS - floor)
-        late[0] += int(np.sum(p["t1"] > (tnow // flen + 1) * flen))
-        late[1] += p["t1"].size
+        late[0] += int(np.sum(g.t1 > (tnow // flen + 1) * flen))
+        late[1] += g.t1.size
 
-    monkeypatch.setattr(Simulation, "_new_rungs", checked)
     sim = Simulation.from_config(validate(WAKE_USER), **QUIET)
-    while sim.t < 0.3 * sim.time_unit:
+    sim.integrator.wake_levels = wake_levels
+    sim.integrator.start(sim)          # the first rungs with this lag too
+    sim.hooks.on_substep.append(checked)
+    while sim.t < 0.3 * sim.params.output.time_unit:
         sim.step()
     return sim, late
 
 
-def test_neighbours_of_a_fast_particle_are_woken_in_time(monkeypatch):
-    sim, late = run_checking_wakeup(monkeypatch, WAKE_LEVELS)
+def test_neighbours_of_a_fast_particle_are_woken_in_time():
+    sim, late = run_checking_wakeup(WAKE_LEVELS)
     assert late[1] > 10000 and late[0] == 0
-    assert sim.woken > 0                      # measured 21 wake-ups in 15 cycles
+    assert sim.counters.woken > 0             # measured 21 wake-ups in 15 cycles
     # the mass budget closes exactly with accretion and open boundaries at every substep
     # (measured: relative error 0.0; 1 % of the disc accreted)
-    accreted = float(sim.b["accreted"].sum())
+    accreted = float(sim.bodies.accreted.sum())
     assert accreted > 0.001 * sim.mass_initial
-    total = float(sim.p["m"].sum()) + sim.lost_inner + sim.lost_outer + accreted
+    total = float(sim.gas.m.sum()) + sim.ledger.lost_inner + sim.ledger.lost_outer + accreted
     assert total == pytest.approx(sim.mass_initial, rel=1e-13)
 
 
-def test_without_wakeup_neighbours_would_be_late(monkeypatch):
+def test_without_wakeup_neighbours_would_be_late():
     # the check above has teeth: with the wake-up off (lag 100), steps end too late
-    _, late = run_checking_wakeup(monkeypatch, 100)
+    _, late = run_checking_wakeup(100)
     assert late[0] > 0
 
 
@@ -188,12 +187,14 @@ def test_viscous_ring_as_accurate_as_global_stepping():
         cfg = ringtest.ring_config("nu", n_particles=4000)
         cfg["integrator"]["individual"] = individual
         sim = Simulation.from_config(validate(cfg), **QUIET)
-        while sim.t < 6e5 * sim.time_unit:
+        while sim.t < 6e5 * sim.params.output.time_unit:
             sim.step()
-            sim._outputs_due()
-        rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+            sim.recorder.due(sim)
+        edges = sim.params.output.r_edges
+        rc = 0.5 * (edges[1:] + edges[:-1])
+        prof = sim.recorder.profiles
         l1[individual] = [ringtest.l1_error(cfg, rc, s, ringtest.analytic_tau(cfg, t))
-                          for t, s in zip(sim.profiles["time"], sim.profiles["sigma_sph"])]
+                          for t, s in zip(prof["time"], prof["sigma_sph"])]
     assert len(l1[True]) == len(l1[False]) == 3
     # measured L1 vs the analytic profile (4000 particles): global 0.077, 0.045, 0.107;
     # individual 0.078, 0.046, 0.108. Bound: within 0.01 of global at each time, < 0.15
@@ -210,9 +211,9 @@ def test_restart_is_bitwise_identical_with_individual_steps(tmp_path):
     assert "gas_rung" in ds_half and 0.5 * T <= ds_half.attrs["t"] / ds_half.attrs["time_unit_code"] < T
     sim_b = Simulation.from_dataset(ds_half, validate(user), **QUIET)
     path_b = sim_b.run(T, str(tmp_path / "b"))
-    for key in sim_a.p:
-        assert np.array_equal(sim_a.p[key], sim_b.p[key]), key
-    assert sim_a.updates == sim_b.updates and sim_a.woken == sim_b.woken
+    for key, value in sim_a.gas.arrays():
+        assert np.array_equal(value, getattr(sim_b.gas, key)), key
+    assert sim_a.counters == sim_b.counters
     assert_same_run(io.read_verified(path_a), io.read_verified(path_b))
 
 

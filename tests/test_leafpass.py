@@ -1,6 +1,6 @@
 """The production (leaf-buffered, vectorised) SPH passes against the list-based reference passes.
 
-Why: `leafpass.py` evaluates the same sums as `hydro.py` without a neighbour list, with a
+Why: `leafpass.py` evaluates the same sums as `reference.py` without a neighbour list, with a
 branch-free kernel and reassociated (vectorised) sums. With one h for the list and the kernel
 the pair sets are identical, so every field must agree to rounding; and a row is written by one
 thread in a fixed order, so the results must be bitwise independent of the number of threads.
@@ -9,8 +9,9 @@ import numba
 import numpy as np
 import pytest
 
-from sphcore import hydro, leafpass
-from sphcore.neighbours import LEAF, hilbert_order, morton_order, neighbour_list
+from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
+from sphcore.sph import leafpass, reference
+from sphcore.sph.neighbours import LEAF, hilbert_order, morton_order, neighbour_list
 
 
 def _particles(n=3000, seed=3):
@@ -26,25 +27,28 @@ def _particles(n=3000, seed=3):
     return x, y, vx, vy, m, h
 
 
+def switches(mg):
+    """Shear, bulk (f = 0.5) and, if mg, Monaghan-Gingold (alpha 0.3, beta 1)."""
+    return ViscositySwitches(shear=True, bulk=True, bulk_f=0.5, xsph=True, xsph_x=0.5, mg=mg, mg_alpha=0.3, mg_beta=1.0)
+
+
 def _all_leaf(x, y, vx, vy, m, h, mg):
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
     sigma = leafpass.leaf_density(x, y, m, h, *nb)
     ds, div, vgrad, xsph, n_nb = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
-    tau = hydro.shear_tensor(vgrad, 1e-5, sigma)
+    tau = shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb,
-                                       True, True, 0.5, mg, 0.3, 1.0)
+    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(mg))
     return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
 
 
 def _all_list(x, y, vx, vy, m, h, mg):
     start, nbr = neighbour_list(x, y, h)
-    sigma = hydro.density_sum(x, y, m, h, start, nbr)
-    _, ds, div, vgrad, xsph, n_nb = hydro.gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, True, True)
-    tau = hydro.shear_tensor(vgrad, 1e-5, sigma)
+    sigma = reference.density_sum(x, y, m, h, start, nbr)
+    _, ds, div, vgrad, xsph, n_nb = reference.gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, True, True)
+    tau = shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, vsig = hydro.force_pass(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, start, nbr,
-                                    True, True, 0.5, mg, 0.3, 1.0)
+    ax, ay, vsig = reference.force_pass(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, start, nbr, switches(mg))
     return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
 
 
@@ -75,7 +79,7 @@ def test_leaf_passes_independent_of_thread_count():
 
 
 def test_hilbert_order_is_a_permutation_of_adjacent_cells():
-    from sphcore.neighbours import hilbert_keys
+    from sphcore.sph.neighbours import hilbert_keys
     side = 64
     gx, gy = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
     x, y = gx.ravel() / (side - 1.0), gy.ravel() / (side - 1.0)

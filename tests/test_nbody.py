@@ -13,7 +13,7 @@ import pytest
 
 from sphcore import units
 from sphcore.diagnostics import orbital_elements
-from sphcore.gravity import nbody_energy, nbody_leapfrog
+from sphcore.physics.gravity import nbody_energy, nbody_leapfrog
 from sphcore.initial import circular_body
 
 MJ = units.MJUP_MSUN
@@ -246,13 +246,14 @@ def test_simulation_step_tracks_ias15(tmp_path):
                    "progress_every": 1.0e9},
     })
     sim = Simulation.from_config(cfg, log=lambda msg: None)
-    b0 = {k: sim.b[k].copy() for k in ("x", "y", "vx", "vy", "m")}
+    b0 = {k: getattr(sim.bodies, k).copy() for k in ("x", "y", "vx", "vy", "m")}
     # the step is the body limit: the gas is not what sets the accuracy here
     p1 = units.orbital_period(A1, 1.0 + MJ)
     assert sim.dt_next == pytest.approx(p1 / 200, rel=1e-3)
     sim.run(10.0, str(tmp_path))
-    times = np.array(sim.records["time"])
-    a_sim, e_sim = np.array(sim.records["a"]), np.array(sim.records["e"])
+    records = sim.recorder.records
+    times = np.array(records["time"])
+    a_sim, e_sim = np.array(records["a"]), np.array(records["e"])
     assert times.size == 11
     a_ref, e_ref = ias15_elements(b0, times)
     # Measured over 10 inner orbits at 200 steps/orbit, [inner, outer]: |da|/a = [2.4e-5, 7.4e-5],

@@ -65,6 +65,16 @@ def assert_same_run(a, b):
         assert np.array_equal(np.asarray(a.attrs[key]), np.asarray(b.attrs[key])), key
 
 
+def assert_same_state(a, b):
+    """Two simulations hold the same particles and bodies, bit for bit."""
+    fa, fb = dict(a.gas.arrays()), dict(b.gas.arrays())
+    assert set(fa) == set(fb)
+    for key in fa:
+        assert np.array_equal(fa[key], fb[key]), key
+    for key, value in a.bodies.arrays():
+        assert np.array_equal(value, getattr(b.bodies, key)), key
+
+
 def run_to(user, until, out_dir):
     sim = Simulation.from_config(validate(user), **QUIET)
     path = sim.run(until, str(out_dir))
@@ -102,10 +112,7 @@ def test_restart_is_bitwise_identical(one_go, tmp_path):
     path_b = sim_b.run(T, str(tmp_path))
     assert os.path.basename(path_b) == os.path.basename(path_a)
     assert sim_b.step_count == sim_a.step_count
-    for key in sim_a.p:
-        assert np.array_equal(sim_a.p[key], sim_b.p[key]), key
-    for key in sim_a.b:
-        assert np.array_equal(sim_a.b[key], sim_b.b[key]), key
+    assert_same_state(sim_a, sim_b)
     assert_same_run(io.read_verified(path_a), io.read_verified(path_b))
 
 
@@ -214,12 +221,9 @@ def test_restart_accepts_output_changes(one_go, half_run, tmp_path):
     sim.run(T, str(tmp_path))
     # output settings do not touch the physics: the state is the uninterrupted one, bit for bit
     ref = one_go[0]
-    for key in ref.p:
-        assert np.array_equal(ref.p[key], sim.p[key]), key
-    for key in ref.b:
-        assert np.array_equal(ref.b[key], sim.b[key]), key
-    assert np.array_equal(ref.records["time"], sim.records["time"])
-    assert np.array_equal(np.asarray(ref.records["disc_mass"]), np.asarray(sim.records["disc_mass"]))
+    assert_same_state(ref, sim)
+    assert np.array_equal(ref.recorder.records["time"], sim.recorder.records["time"])
+    assert np.array_equal(np.asarray(ref.recorder.records["disc_mass"]), np.asarray(sim.recorder.records["disc_mass"]))
 
 
 # ----------------------------------------------------------------------------- (c) corruption

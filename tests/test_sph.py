@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphcore.hydro import density_sum, gradient_pass
-from sphcore.kernels import dw_m4, w_m4
-from sphcore.neighbours import brute_force_counts, morton_order, neighbour_list
+from sphcore.sph.kernels import dw_m4, w_m4
+from sphcore.sph.neighbours import brute_force_counts, morton_order, neighbour_list
+from sphcore.sph.reference import density_sum, gradient_pass
 
 
 @pytest.mark.parametrize("h", [0.1, 1.0, 3.7])

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from sphcore.config import validate
-from sphcore.neighbours import hilbert_order, radix_argsort
-from sphcore.pointwise import isothermal
+from sphcore.integrators.common import particle_limits
+from sphcore.physics.eos import isothermal
 from sphcore.simulation import Simulation
-from sphcore.workspace import Workspace
+from sphcore.sph.neighbours import hilbert_order, radix_argsort
+from sphcore.workspace import NullWorkspace, Workspace
 
 QUIET = dict(log=lambda msg: None)
 
@@ -26,26 +27,27 @@ def _user(n=800, individual=False, **sph):
 @pytest.mark.parametrize("individual, density, steps", [(False, "summation", 20), (False, "continuity", 20),
                                                       (True, "summation", 4), (True, "continuity", 4)])
 def test_workspace_step_equals_allocating_step(individual, density, steps):
-    """20 global steps (4 cycles of individual steps) with the workspace and without it (every
-    array allocated afresh): the same particles, bitwise, and the same bodies, times and lost
-    mass. Particles are removed along the way (compaction in place)."""
+    """20 global steps (4 cycles of individual steps) with the workspace and with the null
+    workspace (every array allocated afresh): the same particles, bitwise, and the same bodies,
+    times and lost mass. Particles are removed along the way (compaction in place)."""
     runs = []
     for with_ws in (True, False):
         sim = Simulation.from_config(validate(_user(individual=individual, density=density)), **QUIET)
         if not with_ws:
-            sim.ws = None
+            sim.ws = NullWorkspace()
         for _ in range(steps):
             sim.step()
         runs.append(sim)
     a, b = runs
-    assert a.p["x"].size < 800   # the removal path ran
+    assert a.gas.n < 800   # the removal path ran
     assert a.t == b.t and a.dt_next == b.dt_next
-    assert (a.lost_inner, a.lost_outer) == (b.lost_inner, b.lost_outer)
-    assert set(a.p) == set(b.p)
-    for key in a.p:
-        assert np.array_equal(a.p[key], b.p[key]), key
-    for key in a.b:
-        assert np.array_equal(a.b[key], b.b[key]), key
+    assert a.ledger == b.ledger
+    fa, fb = dict(a.gas.arrays()), dict(b.gas.arrays())
+    assert set(fa) == set(fb)
+    for key in fa:
+        assert np.array_equal(fa[key], fb[key]), key
+    for key, value in a.bodies.arrays():
+        assert np.array_equal(value, getattr(b.bodies, key)), key
 
 
 @pytest.mark.parametrize("individual, steps", [(False, 15), (True, 4)])
@@ -56,10 +58,10 @@ def test_no_buffer_allocated_after_the_first_steps(individual, steps):
     sim.step()
     sim.step()
     after_first = sim.ws.allocations
-    n0 = sim.p["x"].size
+    n0 = sim.gas.n
     for _ in range(steps):
         sim.step()
-    assert sim.p["x"].size < n0
+    assert sim.gas.n < n0
     assert sim.ws.allocations == after_first
 
 
@@ -97,16 +99,17 @@ def test_removal_keeps_evaluation_values_aligned():
     so it is checked exactly against a recomputation for the particles that are left."""
     sim = Simulation.from_config(validate(_user(n=600)), **QUIET)
     sim.step()
-    p, b = sim.p, sim.b
-    n = p["x"].size
+    g, b, d = sim.gas, sim.bodies, sim.derivs
+    n = g.n
     gone = [3, n // 2, n - 1]
     for i in gone:
-        p["x"][i], p["y"][i] = 0.5 * sim.r_in, 0.0
-    div_before = np.delete(sim._div, gone)
-    sim._remove_particles()
-    assert sim.p["x"].size == n - 3
-    cs_now, _ = isothermal(sim.p["x"], sim.p["y"], b["x"][0], b["y"][0], sim.h_over_r ** 2 * sim.m_star, sim.p["sigma"])
-    assert np.array_equal(sim._cs, cs_now)
-    assert np.array_equal(sim._div, div_before)
-    assert sim._vsig.shape == sim.n_nb.shape == (n - 3,)
-    assert np.isfinite(sim._timestep())
+        g.x[i], g.y[i] = 0.5 * sim.params.r_in, 0.0
+    div_before = np.delete(d.div, gone)
+    sim.remove_particles()
+    g = sim.gas
+    assert g.n == n - 3
+    cs_now, _ = isothermal(g.x, g.y, b.x[0], b.y[0], sim.params.cs2_coeff, g.sigma)
+    assert np.array_equal(d.cs, cs_now)
+    assert np.array_equal(d.div, div_before)
+    assert d.vsig.shape == d.n_nb.shape == (n - 3,)
+    assert np.all(np.isfinite(particle_limits(sim)))
