@@ -12,6 +12,8 @@ min_version("8.0")
 configfile: "params/study.yaml"
 
 
+# Only the simulations (warm_numba, gap, ring, relax, release) become cluster jobs; collect, the
+# figures, summary and all take seconds and are `localrule: True` (run in the snakemake process).
 include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/collect.smk"
@@ -19,31 +21,10 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/summary.smk"
 
 
-# Kept in the snakemake process on a cluster (--executor slurm): collection, figures and the
-# summary take seconds, a batch job for each would mostly wait in the queue.
-localrules:
-    all,
-    collect,
-    summary,
-    fig1,
-    fig2,
-    fig3,
-    fig4,
-    fig5,
-    fig6,
-    fig7,
-    fig8,
-    fig9,
-    figA1,
-    figA2,
-    figA3,
-    figA4,
-    figA5,
-
-
 rule all:
     input:
         FIGURES,
         "results/summary.md",
         "results/summary.csv",
+    localrule: True
     default_target: True

@@ -2,11 +2,13 @@
 killed run (SIGTERM and SIGKILL) and a smoke run of the `tiny` profile that draws every figure,
 the summary and the report. Each test works in a temporary copy of the workflow."""
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -97,6 +99,50 @@ def test_run_definition_refused_with_field_named(tmp_path):
     assert "ring_bulk" in out and "viscosity.bulk_ff" in out
 
 
+def _numba_warm():
+    sys.path.insert(0, str(REPO / "workflow/scripts"))
+    try:
+        import numba_warm
+    finally:
+        sys.path.pop(0)
+    return numba_warm
+
+
+def test_numba_warm_hashes_every_sphcore_module(tmp_path, monkeypatch):
+    """The stamp's hash covers sphcore/**/*.py (subpackages too, caches not); a warm cache costs
+    a lock and a stat, no run."""
+    numba_warm = _numba_warm()
+    pkg = tmp_path / "sphcore"
+    (pkg / "physics" / "__pycache__").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "physics" / "__init__.py").write_text("")
+    fake = types.ModuleType("sphcore")
+    fake.__file__ = str(pkg / "__init__.py")
+    monkeypatch.setitem(sys.modules, "sphcore", fake)
+    h0 = numba_warm.sphcore_fingerprint()
+    (pkg / "physics" / "eos.py").write_text("X = 1\n")
+    h1 = numba_warm.sphcore_fingerprint()
+    (pkg / "physics" / "eos.py").write_text("X = 2\n")
+    h2 = numba_warm.sphcore_fingerprint()
+    (pkg / "physics" / "__pycache__" / "eos.cpython-311.py").write_text("ignored")
+    (pkg / "notes.txt").write_text("ignored")
+    assert len({h0, h1, h2}) == 3 and numba_warm.sphcore_fingerprint() == h2
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    (cache / f".warm-{h2}").write_text("warm\n")
+    monkeypatch.setattr(numba_warm.subprocess, "call", lambda *a, **k: pytest.fail("warm cache rebuilt"))
+    assert numba_warm.ensure_warm(str(cache), 1, sys.stderr) == str(cache / f".warm-{h2}")
+
+
+def test_rules_run_sphcore_in_the_job_environment():
+    """sphcore is called from `script:`s only (conda env's python with --use-conda); no rule
+    passes the Snakemake process's interpreter (sys.executable in a .smk file) to a job."""
+    for path in [REPO / "Snakefile", *sorted((REPO / "workflow/rules").glob("*.smk"))]:
+        code = "\n".join(line.split("#")[0] for line in path.read_text().splitlines())
+        assert "sys.executable" not in code and "shell:" not in code and "run:" not in code, path
+
+
 def _restarts(wd, run):
     return sorted((wd / "results/runs" / run / "restart").glob("*/restart_*.nc"))
 
@@ -171,6 +217,11 @@ def test_tiny_profile_end_to_end(tmp_path):
     for fig in FIGS:
         png = wd / f"results/figures/{fig}.png"
         assert png.exists() and png.stat().st_size > 5000, fig
+        # the generated rule <fig> ran workflow/scripts/<fig>.py (not another figure's script)
+        log = (wd / f"results/logs/figures/{fig}.log").read_text()
+        assert re.search(rf"^rule {fig}: script \S*\b{fig}\.py$", log, re.M), log[:500]
+    pngs = {fig: (wd / f"results/figures/{fig}.png").read_bytes() for fig in FIGS}
+    assert len(set(pngs.values())) == len(FIGS)     # 14 different figures (fig8 and fig9 read the same run)
     md = (wd / "results/summary.md").read_text()
     assert "Profile `tiny`" in md and "4.27" in md and "0.18; 0.1" in md
     csv = (wd / "results/summary.csv").read_text().splitlines()

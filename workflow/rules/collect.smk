@@ -7,13 +7,12 @@ rule collect:
         "results/runs/{run}/final.nc",
     output:
         "results/collected/{run}.nc",
-    params:
-        python=PYTHON,
     log:
         "results/logs/collect/{run}.log",
     benchmark:
         "results/benchmarks/collect/{run}.tsv"
+    localrule: True
     conda:
         "../envs/sphcore.yaml"
-    shell:
-        "{params.python} -m sphcore.collect {input} {output} > {log} 2>&1"
+    script:
+        "../scripts/collect.py"

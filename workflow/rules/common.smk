@@ -1,8 +1,6 @@
 # Configuration, run definitions and the parameters of every run (no rules here).
 import copy
-import os
 import re
-import sys
 
 import yaml
 from snakemake.utils import validate
@@ -11,7 +9,6 @@ from sphcore import config as sph_config
 
 validate(config, "../schemas/config.schema.yaml")
 
-PYTHON = sys.executable
 PROFILE = config["profile"]
 
 
@@ -29,7 +26,6 @@ REFERENCE = _load_yaml(config["reference"])
 RUNDEFS = _load_yaml(config["runs"])
 validate(RUNDEFS, "../schemas/runs.schema.yaml")
 RUNDEFS = RUNDEFS["runs"]
-
 
 
 def fmt(v):

@@ -5,8 +5,11 @@
 # newest intact restart file. The declared output final.nc is a hard link (or copy) of the final
 # restart file, written atomically once the run has reached its end time.
 
-# Sims take the flag with ancient(): re-warming never reruns finished simulations. Every
-# simulation job also checks the cache under a lock (workflow/scripts/numba_warm.py).
+# Rule warm_numba and every simulation job share one warm-up, workflow/scripts/numba_warm.py: under
+# an exclusive lock, a tiny run with every switch on unless the cache's stamp matches the hash of
+# the sphcore sources (then a job pays a lock and a stat). Sims take the flag with ancient():
+# re-warming never reruns finished simulations. Every sphcore call is in a `script:`, whose
+# sys.executable is the job's interpreter (the conda env's python with --use-conda).
 WARM = "results/.numba_warm/warm.txt"
 
 
@@ -22,7 +25,7 @@ rule warm_numba:
     conda:
         "../envs/sphcore.yaml"
     script:
-        "../scripts/warm_numba.py"
+        "../scripts/numba_warm.py"
 
 
 rule gap:

@@ -1,4 +1,4 @@
-# The paper's headline numbers (PHYSICS.md, last section) beside this workflow's values.
+# The headline numbers of Schäfer et al. (2004) beside this workflow's values.
 
 SUMMARY_RUNS = dict.fromkeys(
     [REF_RUN]
@@ -31,6 +31,7 @@ rule summary:
         "results/logs/summary.log",
     benchmark:
         "results/benchmarks/summary.tsv"
+    localrule: True
     conda:
         "../envs/sphcore.yaml"
     script:

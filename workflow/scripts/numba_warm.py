@@ -1,11 +1,18 @@
-"""Compile the numba cache once, safely when several jobs start together.
+"""The numba warm-up: compile every kernel once into the shared cache, safely when several jobs
+start together. Rule warm_numba runs this file as its script; every simulation job imports it
+(workflow/scripts/run_sphcore.py) and calls `ensure_warm` again before it starts sphcore.
 
-`ensure_warm(cache, threads, log)` takes an exclusive lock (fcntl.flock on <cache>/.warm.lock),
-and unless <cache>/.warm-<hash of the sphcore sources> exists runs a tiny simulation with every
-physics switch on (so every kernel is compiled into the cache) and writes that stamp. Rule
-warm_numba calls it before any simulation; every simulation job calls it again, which costs a
-lock and a stat when the cache is warm, and after a change of sphcore makes the first job
-recompile while the others wait (instead of several jobs compiling the same cache at once).
+`ensure_warm(cache, threads, log)` takes an exclusive lock (fcntl.flock on <cache>/.warm.lock)
+and, unless the stamp <cache>/.warm-<hash> exists, runs a tiny simulation with every physics
+switch on through the public CLI (`python -m sphcore run`, then `python -m sphcore.collect`) and
+writes the stamp. The hash covers every sphcore/**/*.py (path and contents), so a change anywhere
+in the package, new subpackages included, makes the first job recompile while the others wait on
+the lock; with a warm cache a call costs a lock, reading the sources and a stat.
+
+The subprocesses use sys.executable: the interpreter of the job running this code, which is the
+conda env's python under --use-conda / --sdm conda (Snakemake runs a rule's script with it).
+
+Outside Snakemake: python workflow/scripts/numba_warm.py [--cache DIR] [--threads N]
 """
 import fcntl
 import hashlib
@@ -28,19 +35,30 @@ WARM_CFG = {
 }
 
 
+def default_cache():
+    """One numba cache for all jobs: $NUMBA_CACHE_DIR, else ./.numba_cache."""
+    return os.environ.get("NUMBA_CACHE_DIR") or os.path.abspath(".numba_cache")
+
+
 def sphcore_fingerprint():
+    """Hash of every sphcore/**/*.py (relative path and contents), in a fixed order."""
     import sphcore
 
-    folder = os.path.dirname(os.path.abspath(sphcore.__file__))
+    root = os.path.dirname(os.path.abspath(sphcore.__file__))
     digest = hashlib.sha256()
-    for fn in sorted(os.listdir(folder)):
-        if fn.endswith(".py"):
-            with open(os.path.join(folder, fn), "rb") as fh:
-                digest.update(fn.encode() + fh.read())
+    for folder, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__" and not d.startswith("."))
+        for fn in sorted(files):
+            if fn.endswith(".py"):
+                path = os.path.join(folder, fn)
+                rel = os.path.relpath(path, root).replace(os.sep, "/")
+                with open(path, "rb") as fh:
+                    digest.update(rel.encode() + b"\0" + fh.read() + b"\0")
     return digest.hexdigest()[:16]
 
 
 def ensure_warm(cache, threads, log):
+    """Warm `cache` unless it is warm for these sphcore sources; returns the stamp's path."""
     os.makedirs(cache, exist_ok=True)
     stamp = os.path.join(cache, f".warm-{sphcore_fingerprint()}")
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, NUMBA_NUM_THREADS=str(threads), OMP_NUM_THREADS=str(threads))
@@ -66,3 +84,25 @@ def ensure_warm(cache, threads, log):
         with open(stamp, "w") as fh:
             fh.write("warm\n")
     return stamp
+
+
+def _rule(sm):
+    """Rule warm_numba: warm the cache, then write the flag file the simulations wait for."""
+    cache = default_cache()
+    with open(sm.log[0], "w") as log:
+        stamp = ensure_warm(cache, sm.threads, log)
+    with open(sm.output[0], "w") as fh:
+        fh.write(f"numba cache {cache} warm ({os.path.basename(stamp)})\n")
+
+
+if __name__ == "__main__":
+    if "snakemake" in globals():
+        _rule(snakemake)  # noqa: F821  (provided by Snakemake)
+    else:
+        import argparse
+
+        parser = argparse.ArgumentParser(description="compile sphcore's numba kernels into the cache")
+        parser.add_argument("--cache", default=default_cache())
+        parser.add_argument("--threads", type=int, default=1)
+        args = parser.parse_args()
+        print(ensure_warm(args.cache, args.threads, sys.stdout))

@@ -14,10 +14,13 @@ MJUP_MSUN = 9.5458e-4
 
 
 def setup(sm):
-    """Send stdout/stderr to the rule's log; returns the open datasets of sm.input."""
+    """Send stdout/stderr to the rule's log and name the rule and the script drawing it there
+    (Snakemake runs a copy, .snakemake/scripts/tmp<random>.<script>); returns the open datasets
+    of sm.input."""
     if sm.log:
         log = open(sm.log[0], "w")
         sys.stdout = sys.stderr = log
+    print(f"rule {sm.rule}: script {os.path.basename(sys.argv[0])}")
     return [xr.open_dataset(p) for p in sm.input]
 
 

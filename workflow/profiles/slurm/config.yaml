@@ -3,10 +3,11 @@
 #
 #   snakemake --workflow-profile workflow/profiles/slurm [--config profile=tiny]
 #
-# Every rule that is not a `localrules:` rule becomes one sbatch job: warm_numba, gap, ring,
-# relax, release. collect, fig*, summary and all are localrules (Snakefile): they run in the
-# snakemake process (seconds each), so run snakemake where it may use a core (login node,
-# screen/tmux, or a small sbatch job of its own).
+# Every rule that is not a local rule becomes one sbatch job: warm_numba, gap, ring,
+# relax, release. collect, fig*, summary and all are local rules (`localrule: True` in
+# workflow/rules/*.smk and the Snakefile): they run in the snakemake process (seconds each), so
+# run snakemake where it may use a core (login node, screen/tmux, or a small sbatch job of its
+# own).
 # cpus_per_task is taken from the rule's `threads:` by the plugin
 # (sbatch --cpus-per-task=<threads>; the job sees SLURM_CPUS_PER_TASK), so the
 # numba thread count should come from {threads} in the rule.
@@ -37,7 +38,7 @@ set-resources:
   ring: {mem_mb: 1000, runtime: 120}
   relax: {mem_mb: 2000, runtime: 600}
   release: {mem_mb: 2000, runtime: 1440}
-  collect: {mem_mb: 1000, runtime: 10}   # a localrule: applies only if removed from localrules
+  collect: {mem_mb: 1000, runtime: 10}   # a local rule: applies only without its `localrule: True`
 # First status check after this many seconds (plugin default 40; later checks
 # back off by +10 s up to 180 s while no job finishes).
 slurm-init-seconds-before-status-checks: 10
