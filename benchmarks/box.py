@@ -26,7 +26,7 @@ import _util  # noqa: E402
 
 def lattice(n, seed=1):
     import numpy as np
-    from sphcore.neighbours import hilbert_order
+    from sphcore.sph.neighbours import hilbert_order
     side = int(round(np.sqrt(n)))
     dx = 1.0 / side
     rng = np.random.default_rng(seed)
@@ -51,7 +51,7 @@ def lattice(n, seed=1):
             gys.append(Y[keep])
     src = np.concatenate(src)
     X, Y = np.concatenate(gxs), np.concatenate(gys)
-    order = hilbert_order(X, Y)          # the production order (simulation._reorder)
+    order = hilbert_order(X, Y)          # the production order (state.Gas.reorder)
     X, Y, src = X[order], Y[order], src[order]
     real = np.zeros(X.size, dtype=bool)
     first = np.full(x.size, -1)
@@ -66,10 +66,14 @@ def lattice(n, seed=1):
 
 def worker(n, repeat):
     import numpy as np
-    from sphcore import hydro, leafpass, neighbours
+    from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
+    from sphcore.sph import leafpass, neighbours, reference
     b = lattice(n)
     x, y, vx, vy, m, h, own = b["x"], b["y"], b["vx"], b["vy"], b["m"], b["h"], b["owner"]
     nu = 1e-4
+    # pressure + shear stress + bulk viscosity (f = 0.5), no Monaghan-Gingold term
+    visc = ViscositySwitches(shear=True, bulk=True, bulk_f=0.5, xsph=False, xsph_x=0.0, mg=False, mg_alpha=0.0,
+                             mg_beta=0.0)
     res = {}
     for variant in ("leaf", "list"):
         for rep in range(repeat + 1):
@@ -82,18 +86,18 @@ def worker(n, repeat):
                                              True, False)
             else:
                 start, nbr = t.time("tree", neighbours.neighbour_list, x, y, h)
-                sig = t.time("density", hydro.density_sum, x, y, m, h, start, nbr)[own]
-                _, ds, div, vg, _, nnb = t.time("gradient", hydro.gradient_pass, x, y, vx, vy, m, sig, h, start, nbr,
+                sig = t.time("density", reference.density_sum, x, y, m, h, start, nbr)[own]
+                _, ds, div, vg, _, nnb = t.time("gradient", reference.gradient_pass, x, y, vx, vy, m, sig, h, start, nbr,
                                                 True, False)
             div = div[own]
-            tau = t.time("stress", hydro.shear_tensor, vg, nu, sig)[own]
+            tau = t.time("stress", shear_tensor, vg, nu, sig)[own]
             cs = np.ones(x.size)
             if variant == "leaf":
                 ax, ay, _ = t.time("force", leafpass.leaf_force, x, y, vx, vy, m, sig, h, sig, div, tau, cs, *cand,
-                                   True, True, 0.5, False, 0.0, 0.0)
+                                   visc)
             else:
-                ax, ay, _ = t.time("force", hydro.force_pass, x, y, vx, vy, m, sig, h, sig, div, tau, cs, start, nbr,
-                                   True, True, 0.5, False, 0.0, 0.0)
+                ax, ay, _ = t.time("force", reference.force_pass, x, y, vx, vy, m, sig, h, sig, div, tau, cs, start, nbr,
+                                   visc)
         real = b["real"]
         res[variant] = {"wall": {k: v / repeat for k, v in t.wall.items()},
                         "cpu": {k: v / repeat for k, v in t.cpu.items()},

@@ -5,7 +5,7 @@
 Writes results/benchmarks/step_vs_baseline.csv (the full step of the current code and of the
 baseline revision --baseline, default 6dba2ba = neighbour list + list passes, alternated in one
 process: the before/after ratio), step.csv (per thread count: ms per step and per pass, wall
-and CPU, particle-steps/s; also the list-based passes of hydro.py on the same state), memory.csv (peak RSS per particle from two sizes),
+and CPU, particle-steps/s; also the list-based passes of sphcore/sph/reference.py on the same state), memory.csv (peak RSS per particle from two sizes),
 compile.csv (time to the first step with a cold and with a warm numba cache), and step.png.
 """
 import time as _time
@@ -53,8 +53,15 @@ def baseline_package(rev):
     return d
 
 
+def particle_fields(sim):
+    """The particle arrays of a run by name (`Simulation.gas`; trees before the state split: `sim.p`)."""
+    gas = getattr(sim, "gas", None)
+    return dict(gas.arrays()) if gas is not None else dict(sim.p)
+
+
 def worker_baseline(n, steps, path):
-    """Full step of the current code and of the baseline revision, alternated in one process."""
+    """Full step of the current code and of the baseline revision, alternated in one process
+    (the baseline package predates the current API: only its from_config and step are used)."""
     sys.path.insert(0, path)
     new = _reference_sim(n)
     old = _reference_sim(n, "sphcore_baseline")
@@ -72,38 +79,36 @@ def worker_baseline(n, steps, path):
 
 def worker_step(n, steps):
     import numpy as np
-    from sphcore import hydro, neighbours
-    from sphcore import simulation as S
+    from sphcore.physics.viscosity import shear_tensor
+    from sphcore.sph import neighbours, reference
     sim = _reference_sim(n)
     for _ in range(2):
         sim.step()
     timer = _util.Timer()
-    originals = {}
-    for name in PASSES:
-        f = getattr(S, name)
-        originals[name] = f
-        setattr(S, name, (lambda f, name: lambda *a, **k: timer.time(name, f, *a, **k))(f, name))
+
+    def timed(name, f, *a, **k):   # the run's per-pass timer (Simulation.timer): the passes of PASSES
+        return timer.time(name, f, *a, **k) if name in PASSES else f(*a, **k)
+    untimed, sim.timer = sim.timer, timed
     try:
         for _ in range(steps):
             timer.time("step", sim.step)
     finally:
-        for name, f in originals.items():
-            setattr(S, name, f)
+        sim.timer = untimed
     # the list-based passes (the code before the leaf passes) on the same state, same process
-    p = sim.p
+    p = particle_fields(sim)
     x, y, vx, vy, m, sigma, h = (p[k] for k in ("x", "y", "vx", "vy", "m", "sigma", "h"))
     lt = _util.Timer()
-    vis = sim.cfg["viscosity"]
-    cs = sim._cs
+    par = sim.params
+    cs = sim.derivs.cs
     for _ in range(steps):
         start, nbr = lt.time("neighbour_list", neighbours.neighbour_list, x, y, h)
-        s2 = lt.time("density_sum", hydro.density_sum, x, y, m, h, start, nbr)
-        g = lt.time("gradient_pass", hydro.gradient_pass, x, y, vx, vy, m, s2, h, start, nbr,
-                    sim.want_shear, sim.want_xsph)
-        tau = lt.time("shear_tensor", hydro.shear_tensor, g[3], sim.nu, s2)
-        lt.time("force_pass", hydro.force_pass, x, y, vx, vy, m, s2, h, cs * cs * s2, g[2], tau, cs, start, nbr,
-                sim.want_shear, sim.want_bulk, vis["bulk_f"], sim.want_mg, vis["mg_alpha"], vis["mg_beta"])
-    out = {"n": int(sim.p["x"].size), "mean_neighbours": float(np.mean(sim.n_nb)), "load": _util.load_average()}
+        s2 = lt.time("density_sum", reference.density_sum, x, y, m, h, start, nbr)
+        g = lt.time("gradient_pass", reference.gradient_pass, x, y, vx, vy, m, s2, h, start, nbr,
+                    par.visc.shear, par.visc.xsph)
+        tau = lt.time("shear_tensor", shear_tensor, g[3], par.nu, s2)
+        lt.time("force_pass", reference.force_pass, x, y, vx, vy, m, s2, h, cs * cs * s2, g[2], tau, cs, start, nbr,
+                par.visc)
+    out = {"n": int(p["x"].size), "mean_neighbours": float(np.mean(sim.derivs.n_nb)), "load": _util.load_average()}
     for kind, t in (("wall", timer.wall), ("cpu", timer.cpu)):
         for k, v in t.items():
             out[f"{kind}_ms_{k}"] = 1e3 * v / steps
@@ -118,7 +123,7 @@ def worker_mem(n, steps):
     for _ in range(steps):
         sim.step()
     return {"n": n, "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
-            "state_bytes": int(sum(a.nbytes for a in sim.p.values()))}
+            "state_bytes": int(sum(a.nbytes for a in particle_fields(sim).values()))}
 
 
 def worker_first(n):

@@ -1,6 +1,6 @@
 """Analytic reference solutions and estimates (all in code units: G = 1, AU, Msun, yr/2pi).
 
-These are the independent checks listed in PHYSICS.md: the Lynden-Bell & Pringle (1974)
+These are the independent checks listed in docs/physics.md: the Lynden-Bell & Pringle (1974)
 viscous ring, the Eggleton (1983) Roche-lobe radius, the type II migration rate
 3 nu / (2 r), the Kanagawa et al. (2015) gap depth, and an exact two-body Kepler orbit.
 """
@@ -22,7 +22,7 @@ __all__ = [
 
 # ----------------------------------------------------------------------------- viscous ring
 def viscous_ring_sigma(x, tau, mass=1.0, r0=1.0):
-    """Lynden-Bell & Pringle (1974) spreading ring (PHYSICS.md, "Viscous ring analytic solution").
+    """Lynden-Bell & Pringle (1974) spreading ring (docs/physics.md, "Viscous ring analytic solution").
 
         Sigma(x, tau) = M / (pi R0^2) * tau^-1 * x^-1/4 * exp(-(1 + x^2)/tau) * I_{1/4}(2x/tau)
 
@@ -73,7 +73,7 @@ def ring_tau(t, nu, r0):
 
 # ----------------------------------------------------------------------------- planets
 def eggleton_roche_radius(q, separation):
-    """Eggleton (1983) Roche-lobe radius (PHYSICS.md, "Roche lobe"):
+    """Eggleton (1983) Roche-lobe radius (docs/physics.md, "Roche lobe"):
 
         r_R = 0.49 q^{2/3} / (0.6 q^{2/3} + ln(1 + q^{1/3})) * |r_p - r_star|
 
@@ -86,7 +86,7 @@ def eggleton_roche_radius(q, separation):
 
 
 def type2_migration_rate(nu, r):
-    """Type II (viscous) migration speed |dr/dt| = 3 nu / (2 r) (PHYSICS.md headline numbers).
+    """Type II (viscous) migration speed |dr/dt| = 3 nu / (2 r) (docs/physics.md headline numbers).
 
     Code units in and out (nu in AU^2 per code time, r in AU -> AU per code time).
     nu = 1e15 cm^2/s at 5.2 AU gives 4.1e-5 AU/yr.
@@ -97,7 +97,7 @@ def type2_migration_rate(nu, r):
 def alpha_from_nu(nu, h_over_r, r, m_star=1.0):
     """Shakura-Sunyaev alpha = nu / (cs H) with cs = (H/r) v_kep, v_kep = sqrt(G M_star / r),
     H = (H/r) r, i.e. alpha = nu / ((H/r)^2 sqrt(G M_star r)).  nu0 = 1e15 cm^2/s, H/r = 0.05
-    at 5.2 AU gives alpha = 3.9e-3 (PHYSICS.md: "alpha ~ 4e-3")."""
+    at 5.2 AU gives alpha = 3.9e-3 (docs/physics.md: "alpha ~ 4e-3")."""
     r = np.asarray(r, dtype=np.float64)
     v_kep = np.sqrt(m_star / r)
     cs = h_over_r * v_kep

@@ -87,7 +87,7 @@ def _sigma_map_scatter(x, y, m, h, x0, y0, dx, dy, nx, ny):
 
 
 def sigma_map(x, y, m, h, extent, n_pix):
-    """Surface density on a regular grid by SPH interpolation (PHYSICS.md kernel):
+    """Surface density on a regular grid by SPH interpolation (docs/physics.md kernel):
 
         Sigma(r_pix) = sum_j m_j W(|r_pix - r_j|, h_j)
 
@@ -182,7 +182,7 @@ def linear_momentum(vx, vy, m, bvx=None, bvy=None, bm=None):
 
 
 def mass_budget(disc_mass, accreted_per_planet, lost_inner, lost_outer, initial_mass):
-    """Disc mass budget (PHYSICS.md, boundaries and accretion):
+    """Disc mass budget (docs/physics.md, boundaries and accretion):
 
         initial_mass = disc_mass + sum_p accreted_p + lost_inner + lost_outer + residual
 

@@ -1,6 +1,6 @@
 """Initial conditions (code units: G = 1, AU, Msun, yr/2pi).
 
-Equal-mass gas particles on quasi-regular rings (PHYSICS.md, "Initial conditions"), for the
+Equal-mass gas particles on quasi-regular rings (docs/physics.md, "Initial conditions"), for the
 power-law disc Sigma ~ r^-slope and for the Lynden-Bell & Pringle viscous ring, and a
 Keplerian body.
 
@@ -114,7 +114,7 @@ def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
 
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
                    pressure_corrected=False, n_neighbours=100):
-    """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (PHYSICS.md, initial
+    """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (docs/physics.md, initial
     conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
     docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
     mass disc_mass / n, so the total is disc_mass to round-off.

@@ -1,4 +1,4 @@
-"""Timestep criteria (PHYSICS.md "integrator"): Courant, force and viscous limits per particle.
+"""Timestep criteria (docs/physics.md "integrator"): Courant, force and viscous limits per particle.
 
     dt_cour,i  = C_cour h_i / (c_i + h_i |div_i| + v_sig,i)   (v_sig: Monaghan-Gingold signal term;
                                                                 h |div| bounds the bulk viscosity's

@@ -4,8 +4,8 @@ W(r, h) = 10 / (7 pi h^2) * w(q), q = r / h, with
     w(q) = 1 - 3/2 q^2 + 3/4 q^3        for 0 <= q < 1
          = 1/4 (2 - q)^3                for 1 <= q < 2
          = 0                            for q >= 2
-(Monaghan & Lattanzio 1985; PHYSICS.md "Kernel"). The functions are branch-light scalar
-`@njit(inline)` helpers meant to be called inside the pair loops of `hydro.py`.
+(Monaghan & Lattanzio 1985; docs/physics.md "Kernel"). The functions are branch-light scalar
+`@njit(inline)` helpers meant to be called inside the pair loops of `sph/reference.py`.
 """
 import math
 

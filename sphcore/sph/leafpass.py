@@ -1,6 +1,6 @@
 """The production SPH passes: leaf-buffered, branch-free, vectorised pair sums (gather form).
 
-Same equations as `reference.py` (PHYSICS.md; the docstrings of `reference.gradient_pass`,
+Same equations as `reference.py` (docs/physics.md; the docstrings of `reference.gradient_pass`,
 `reference.force_pass` and `reference.density_sum` state them), evaluated without a neighbour list:
 
   - the particles are sorted along the Hilbert curve (`neighbours.hilbert_order`) and grouped

@@ -10,7 +10,7 @@ for the list; never O(N^2).
 The simulation reorders its particle arrays by `hilbert_order` before each evaluation, so
 neighbours are close in memory. The production step does not build this list: it uses the
 leaf passes of `leafpass.py` (same tree idea, no list, vectorised); `neighbour_list` and the
-list-based passes of `hydro.py` remain the reference implementation (tests, ring torques). The tree is implicit: leaves hold LEAF consecutive sorted
+list-based passes of `sph/reference.py` remain the reference implementation (tests, ring torques). The tree is implicit: leaves hold LEAF consecutive sorted
 particles, node k has children 2k and 2k+1, the root is node 1.
 """
 import numpy as np

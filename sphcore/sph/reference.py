@@ -1,6 +1,6 @@
 """SPH hydrodynamics of the 2D disc: the gradient pass and the force pass (gather form).
 
-Notation (PHYSICS.md): W_ij = W(r_ij, h_ij), h_ij = (h_i + h_j)/2, grad_i W_ij =
+Notation (docs/physics.md): W_ij = W(r_ij, h_ij), h_ij = (h_i + h_j)/2, grad_i W_ij =
 dW/dr(r_ij, h_ij) (r_i - r_j)/r_ij. Every loop runs over particles i with `prange` and sums
 over i's neighbours only, writing nothing but row i: no races, and the result does not depend
 on the number of threads. Terms switched off are not computed (their flags are compile-time
@@ -23,7 +23,7 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
 
     Returns
       sigma_sum[i] = sum_j m_j W_ij + m_i W(0, h_i)                 (summation density)
-      dsigma[i]    = sum_j m_j (v_i - v_j) . grad_i W_ij             (continuity, PHYSICS.md)
+      dsigma[i]    = sum_j m_j (v_i - v_j) . grad_i W_ij             (continuity, docs/physics.md)
       div[i]       = (1/sigma_i) sum_j m_j (v_j - v_i) . grad_i W_ij  (eq. 21, standard sign)
       vgrad[i, a, b] = sum_j (m_j/sigma_j) (v_j^a - v_i^a) dW_ij/dx_i^b   (eq. 18), if want_gradient
       xsph[i]      = sum_j 2 m_j/(sigma_i + sigma_j) (v_j - v_i) W_ij   (eq. 22 without x), if want_xsph
@@ -94,7 +94,7 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
 def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc):
     """Hydrodynamic acceleration of every particle.
 
-    pressure (PHYSICS.md):  dv_i/dt = - sum_j m_j (p_i/S_i^2 + p_j/S_j^2) grad_i W_ij
+    pressure (docs/physics.md):  dv_i/dt = - sum_j m_j (p_i/S_i^2 + p_j/S_j^2) grad_i W_ij
     shear (eq. 16):         dv_i^a/dt = sum_j m_j (tau_i^{ab} + tau_j^{ab}) / (S_i S_j) dW_ij/dx_i^b,
                             tau = nu Sigma s (see `shear_tensor`)
     bulk (eqs. 19, 20):     dv_i/dt = sum_j m_j zeta_ij (div_i + div_j) / (S_i S_j) grad_i W_ij,

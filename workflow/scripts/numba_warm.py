@@ -27,12 +27,25 @@ WARM_CFG = {
     "name": "warm_numba",
     "disc": {"n_particles": 400, "r_in": 3.0, "r_out": 8.0},
     "sph": {"n_neighbours": 20},
-    "viscosity": {"nu": 1.0e15, "bulk": True, "xsph": True, "mg": True, "mg_alpha": 0.1, "mg_beta": 1.0},
+    # every boolean switch of the viscosity section is turned on as well (`warm_config`)
+    "viscosity": {"nu": 1.0e15, "mg_alpha": 0.1, "mg_beta": 1.0},
     "planets": [{"a": 4.5, "orbit": "free", "accretion": "growing"},
                 {"a": 6.5, "orbit": "fixed", "accretion": "fixed"}],
     "output": {"checkpoint_every": 0.01, "record_every": 0.005, "profile_every": 0.01,
                "map_times": [0.0], "map_pixels": 8, "profile_bins": 8},
 }
+
+
+def warm_config():
+    """WARM_CFG with every boolean of the parameters' viscosity section on, so that a new
+    viscous term (a new switch in sphcore.config.DEFAULTS) is compiled too."""
+    from sphcore.config import DEFAULTS
+
+    cfg = {k: (dict(v) if isinstance(v, dict) else v) for k, v in WARM_CFG.items()}
+    for key, (default, typ, _) in DEFAULTS["viscosity"].items():
+        if typ is bool:
+            cfg["viscosity"][key] = True
+    return cfg
 
 
 def default_cache():
@@ -69,7 +82,7 @@ def ensure_warm(cache, threads, log):
         with tempfile.TemporaryDirectory() as tmp:
             params = os.path.join(tmp, "warm.yaml")
             with open(params, "w") as fh:
-                yaml.safe_dump(WARM_CFG, fh)
+                yaml.safe_dump(warm_config(), fh)
             out = os.path.join(tmp, "out")
             cmd = [sys.executable, "-m", "sphcore", "run", params, "--until", "0.02", "--out", out]
             log.write("warming the numba cache: " + " ".join(cmd) + "\n")
