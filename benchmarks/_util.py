@@ -5,7 +5,7 @@ Every configuration runs in its own process with NUMBA_NUM_THREADS set before nu
 imported, so the thread count is exact. Variants that are compared run in the same process,
 back to back, so their ratio is meaningful even on a loaded machine; the load average is
 recorded with every row (numba parallel regions slow down badly when the machine is
-oversubscribed, see docs/PERFORMANCE.md).
+oversubscribed, see docs/performance.md).
 """
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ def write_csv(name: str, rows: list[dict]):
 
 
 def print_table(rows: list[dict], keys: list[str]):
-    """A Markdown table of the chosen columns (what docs/PERFORMANCE.md quotes)."""
+    """A Markdown table of the chosen columns (what docs/performance.md quotes)."""
     def fmt(v):
         if isinstance(v, float):
             return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"

@@ -128,19 +128,19 @@ def worker(a):
         sim = _sim(a.n, individual, free=mode == "global_free_planet")
         for _ in range(2):
             sim.step()
-        n = int(sim.p["x"].size)
+        n = int(sim.gas.n)
         overhead = max(_alloc_overhead_us(n), 0.0)
         small = _nrt_alloc_us()
         per_arg = _nrt_per_array_argument()
         cpu, nrt, transient = [], [], []
-        ws0 = sim.ws.allocations if sim.ws is not None else 0
+        ws0 = sim.ws.allocations
         for _ in range(a.steps):   # timed without tracemalloc
             s0 = rtsys.get_allocation_stats().alloc
             c0 = time.process_time()
             sim.step()
             cpu.append(time.process_time() - c0)
             nrt.append(rtsys.get_allocation_stats().alloc - s0)
-        ws_per_step = (sim.ws.allocations - ws0) / a.steps if sim.ws is not None else ""
+        ws_per_step = (sim.ws.allocations - ws0) / a.steps
         tracemalloc.start()
         for _ in range(a.steps):
             tracemalloc.reset_peak()

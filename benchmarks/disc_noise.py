@@ -17,7 +17,7 @@ Variants (each in its own process, one numba thread; `--jobs` at once):
     reference_hr10 the reference at H/r = 0.1
 Writes results/benchmarks/disc_noise.csv, results/benchmarks/disc_noise.png (rms v_r / cs
 against radius and time for each variant, and a snapshot of v_r / cs of the reference) and
-prints the table of docs/STABILITY.md ("Particle noise in the Keplerian disc").
+prints the table of docs/stability.md ("Particle noise in the Keplerian disc").
 """
 from __future__ import annotations
 
@@ -72,12 +72,13 @@ def worker(args):
     samples = int(round(3 * orbits))
     for k in range(1, samples + 1):
         t_orb = k / 3.0
-        while sim.t < t_orb * sim.time_unit:
+        while sim.t < t_orb * sim.params.output.time_unit:
             sim.step()
-        x, y = sim.p["x"] - sim.b["x"][0], sim.p["y"] - sim.b["y"][0]
+        gas, b = sim.gas, sim.bodies
+        x, y = gas.x - b.x[0], gas.y - b.y[0]
         r = np.hypot(x, y)
-        cs = h_over_r * np.sqrt(sim.m_star / r)
-        vr_cs = (sim.p["vx"] * x + sim.p["vy"] * y) / r / cs
+        cs = h_over_r * np.sqrt(sim.params.m_star / r)
+        vr_cs = (gas.vx * x + gas.vy * y) / r / cs
         for lo, hi in BANDS:
             sel = (r >= lo) & (r < hi)
             rows.append({"orbit": round(t_orb, 3), "r_lo": lo, "r_hi": hi,

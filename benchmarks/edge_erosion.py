@@ -26,11 +26,11 @@ def erosion(n, **viscosity):
     sim = Simulation.from_config(cfg, log=lambda msg: None)
     left = []
     for k in range(1, ORBITS + 1):
-        while sim.t < k * sim.time_unit:
+        while sim.t < k * sim.params.output.time_unit:
             sim.step()
-        left.append(sim.p["x"].size / n)
+        left.append(sim.gas.n / n)
     mass = cfg["disc"]["mass"]
-    return left, sim.lost_inner / mass, sim.lost_outer / mass
+    return left, sim.ledger.lost_inner / mass, sim.ledger.lost_outer / mass
 
 
 def main(sizes):

@@ -15,7 +15,7 @@ individual timesteps (`integrator.individual`, safety 1.0), and a reference run 
 the 20 orbits, the reference is dropped and the largest N of the series (16000) serves as
 reference instead.
 
-Profile: azimuthal mean particle Sigma (`sim.profiles["sigma_sph"]`) in 32 bins over
+Profile: azimuthal mean particle Sigma (`sim.recorder.profiles["sigma_sph"]`) in 32 bins over
 3.5-7.5 AU at the first output time >= 20 orbits. All runs use the same bins, so
 L1 = sum_bins |S_N - S_ref| / sum_bins S_ref needs no interpolation. Gap depth: Sigma in the
 bin holding 5.2 AU at 20 orbits over its value at t = 0 (same run; where the initial ring
@@ -64,7 +64,7 @@ def _warm():
     from sphcore.simulation import Simulation
     sim = Simulation.from_config(gap_config(500, 1.0, 1.0), log=lambda m: None)
     sim.step()
-    sim._outputs_due()
+    sim.recorder.due(sim)
 
 
 def worker_run(n, safety, orbits, individual=False):
@@ -74,26 +74,27 @@ def worker_run(n, safety, orbits, individual=False):
     load0 = _util.load_average()
     w0, c0 = time.perf_counter(), time.process_time()
     sim = Simulation.from_config(gap_config(n, safety, orbits, individual), log=lambda m: None)
-    sim._outputs_due()                        # profile at t = 0
-    t_end = orbits * sim.time_unit
+    sim.recorder.due(sim)                     # profile at t = 0
+    unit, edges = sim.params.output.time_unit, sim.params.output.r_edges
+    t_end = orbits * unit
     while sim.t < t_end:
         sim.step()
-        sim._outputs_due()
+        sim.recorder.due(sim)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    prof = sim.profiles
+    prof = sim.recorder.profiles
     assert len(prof["time"]) >= 2 and prof["time"][0] == 0.0
     s0, s1 = np.asarray(prof["sigma_sph"][0]), np.asarray(prof["sigma_sph"][-1])
-    k = int(np.searchsorted(sim.r_edges, A_PLANET) - 1)
-    rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+    k = int(np.searchsorted(edges, A_PLANET) - 1)
+    rc = 0.5 * (edges[1:] + edges[:-1])
     # the initial ring lattice leaves bins empty where the ring spacing exceeds the bin width
     # (N <~ 8000): Sigma_0 at the planet's bin from log-linear interpolation between the filled bins
     ok0 = np.isfinite(s0)
     sig0_k = float(s0[k]) if ok0[k] else float(np.exp(np.interp(rc[k], rc[ok0], np.log(s0[ok0]))))
     return {"n": n, "safety": safety, "integrator": "individual" if individual else "global",
-            "updates": sim.updates, "wall_s": wall, "cpu_s": cpu, "steps": sim.step_count,
-            "t_orbits": prof["time"][-1] / sim.time_unit, "n_final": int(sim.p["x"].size),
+            "updates": sim.counters.updates, "wall_s": wall, "cpu_s": cpu, "steps": sim.step_count,
+            "t_orbits": prof["time"][-1] / unit, "n_final": int(sim.gas.n),
             "gap_depth": float(s1[k] / sig0_k),
-            "empty_bins": int(np.sum(~np.isfinite(s1))), "empty_bins_t0": int(np.sum(~ok0)), "gap_bin_r": float(0.5 * (sim.r_edges[k] + sim.r_edges[k + 1])),
+            "empty_bins": int(np.sum(~np.isfinite(s1))), "empty_bins_t0": int(np.sum(~ok0)), "gap_bin_r": float(0.5 * (edges[k] + edges[k + 1])),
             "load_start": load0, "load": _util.load_average(),
             "sigma_sph": [float(v) for v in s1], "sigma_sph_0": [float(v) for v in s0]}
 
@@ -108,7 +109,7 @@ def worker_probe(n, safety, orbits, steps):
     for _ in range(steps):
         sim.step()
     s_per_step = (time.perf_counter() - w0) / steps
-    steps_per_orbit = sim.time_unit / ((sim.t - t0) / steps)
+    steps_per_orbit = sim.params.output.time_unit / ((sim.t - t0) / steps)
     return {"n": n, "s_per_step": s_per_step, "steps_per_orbit": steps_per_orbit,
             "predicted_s": s_per_step * steps_per_orbit * orbits, "load": _util.load_average()}
 

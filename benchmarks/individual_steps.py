@@ -27,7 +27,7 @@ only (not the initial evaluation or outputs).
 Reported per run: steps (global steps or individual cycles), force evaluations (passes),
 particle updates (force evaluations of single particles = closing kicks) per orbit, woken
 particles, wall and CPU time; and the L1 difference of the azimuthally averaged SPH Sigma(r)
-profile (`sim.profiles["sigma_sph"]`, --bins bins over 1-10 AU) after --orbits orbits to the
+profile (`sim.recorder.profiles["sigma_sph"]`, --bins bins over 1-10 AU) after --orbits orbits to the
 global run, L1 = sum_bins |S - S_global| / sum_bins S_global over the bins filled in both.
 The same L1 of the profiles averaged over the last --average-orbits orbits (--average-samples
 profiles per that interval, and the last one; a bin counts if it is filled in every sample)
@@ -66,7 +66,7 @@ def _warm():
     for ind in (False, True):
         sim = Simulation.from_config(config(600, 1.0, 8, individual=ind), log=lambda m: None)
         sim.step()
-        sim._outputs_due()
+        sim.recorder.due(sim)
 
 
 def run_configs(a):
@@ -92,7 +92,7 @@ def worker(a):
     runs = {k: c for k, c in run_configs(a).items() if not a.runs or k in a.runs}
     sims = {k: Simulation.from_config(c, log=lambda m: None) for k, c in runs.items()}
     for s in sims.values():
-        s._outputs_due()
+        s.recorder.due(s)
     wall = dict.fromkeys(sims, 0.0)
     # potential of individual steps at each synchronisation point of the individual run:
     # global rate N / dt_min over the rate sum_i 1/dt_i (exact per-particle limits) and over
@@ -100,14 +100,14 @@ def worker(a):
     ideal, rungs = [], []
 
     def potential(s):
-        dt, _ = s._dt_limits()
+        dt, _ = s.integrator.dt_limits(s)
         ideal.append(dt.size / dt.min() / np.sum(1.0 / dt))
-        rungs.append(dt.size / dt.min() / (np.sum(np.ldexp(1.0, s.p["rung"])) / s.dt_next))
+        rungs.append(dt.size / dt.min() / (np.sum(np.ldexp(1.0, s.gas.rung)) / s.dt_next))
     if "individual" in sims:
         potential(sims["individual"])
     cpu = dict.fromkeys(sims, 0.0)
     load0 = _util.load_average()
-    unit = next(iter(sims.values())).time_unit
+    unit = next(iter(sims.values())).params.output.time_unit
     t_end = a.orbits * unit
     t_report, w_start = 0.0, time.perf_counter()
     label = f"[individual_steps n={a.n} {'+'.join(sims)}]"
@@ -121,7 +121,7 @@ def worker(a):
         s.step()
         wall[k] += time.perf_counter() - w0
         cpu[k] += time.process_time() - c0
-        s._outputs_due()
+        s.recorder.due(s)
         if k == "individual" and s.t < t_end:
             potential(s)
         t_min = min(s.t for s in sims.values()) / unit
@@ -134,27 +134,30 @@ def worker(a):
                   + f", elapsed {elapsed / 60:.1f} min, ETA {eta / 60:.1f} min", file=sys.stderr, flush=True)
     out = {}
     for k, s in sims.items():
-        if s.profiles["time"][-1] < s.t:   # the sampling grid may end just short of the last step
-            s._profile()
-        times = np.asarray(s.profiles["time"]) / unit
+        profiles = s.recorder.profiles
+        if profiles["time"][-1] < s.t:   # the sampling grid may end just short of the last step
+            s.recorder.profile(s)
+        times = np.asarray(profiles["time"]) / unit
         window = times >= s.t / unit - a.average_orbits - 1e-9
-        prof = np.asarray(s.profiles["sigma_sph"])
+        prof = np.asarray(profiles["sigma_sph"])
         orbits = s.t / unit
+        edges, individual, c = s.params.output.r_edges, s.params.integrator.individual, s.counters
+        gas = s.gas
         out[k] = {
             "profile": prof[-1].tolist(),
             "profile_mean": np.mean(prof[window], axis=0).tolist(),
             "samples": int(window.sum()),
-            "r_centres": (0.5 * (s.r_edges[1:] + s.r_edges[:-1])).tolist(),
+            "r_centres": (0.5 * (edges[1:] + edges[:-1])).tolist(),
             "row": {
-                "run": k, "n": a.n, "max_levels": a.max_levels if s.individual else "",
+                "run": k, "n": a.n, "max_levels": a.max_levels if individual else "",
                 "safety": s.cfg["integrator"]["safety"], "t_end_orbits": orbits,
-                "steps": s.step_count, "evaluations": s.evaluations, "updates": s.updates,
-                "updates_per_orbit": s.updates / orbits, "woken": s.woken,
-                "gradient_rows_per_orbit": (s.gradient_rows if s.individual else s.updates) / orbits,
-                "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(s.p["x"].size),
-                "disc_mass_final": float(s.p["m"].sum()),
-                "mass_budget_error": float((s.p["m"].sum() + s.lost_inner + s.lost_outer + s.b["accreted"].sum()
-                                            - s.mass_initial) / s.mass_initial),
+                "steps": s.step_count, "evaluations": c.evaluations, "updates": c.updates,
+                "updates_per_orbit": c.updates / orbits, "woken": c.woken,
+                "gradient_rows_per_orbit": (c.gradient_rows if individual else c.updates) / orbits,
+                "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(gas.n),
+                "disc_mass_final": float(gas.m.sum()),
+                "mass_budget_error": float((gas.m.sum() + s.ledger.lost_inner + s.ledger.lost_outer
+                                            + s.bodies.accreted.sum() - s.mass_initial) / s.mass_initial),
                 "potential_exact_mean": float(np.mean(ideal)) if k == "individual" else "",
                 "potential_rungs_mean": float(np.mean(rungs)) if k == "individual" else "",
                 "load_start": load0, "load_end": _util.load_average(),

@@ -1,4 +1,4 @@
-"""Markdown tables of results/benchmarks/*.csv (the tables quoted in docs/PERFORMANCE.md).
+"""Markdown tables of results/benchmarks/*.csv (the tables quoted in docs/performance.md).
 
     python benchmarks/report.py
 """

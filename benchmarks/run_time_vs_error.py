@@ -41,16 +41,17 @@ def worker_ring(n, safety, individual=False):
     sim = Simulation.from_config(cfg, log=lambda m: None)
     sim.step()                         # compile / warm (excluded: both cached in production)
     w0, c0 = time.perf_counter(), time.process_time()
-    t_end = 6e5 * sim.time_unit
+    t_end = 6e5 * sim.params.output.time_unit
     while sim.t < t_end:
         sim.step()
-        sim._outputs_due()
+        sim.recorder.due(sim)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    rc = 0.5 * (sim.r_edges[1:] + sim.r_edges[:-1])
+    edges = sim.params.output.r_edges
+    rc = 0.5 * (edges[1:] + edges[:-1])
     out = {"n": n, "safety": safety, "integrator": "individual" if individual else "global",
-           "steps": sim.step_count, "updates": sim.updates, "wall_s": wall, "cpu_s": cpu,
-           "load": _util.load_average(), "mean_neighbours": float(np.mean(sim.n_nb))}
-    for t, sig in zip(sim.profiles["time"], sim.profiles["sigma_sph"]):
+           "steps": sim.step_count, "updates": sim.counters.updates, "wall_s": wall, "cpu_s": cpu,
+           "load": _util.load_average(), "mean_neighbours": float(np.mean(sim.derivs.n_nb))}
+    for t, sig in zip(sim.recorder.profiles["time"], sim.recorder.profiles["sigma_sph"]):
         ts = units.code_to_seconds(t)
         if ts < 1.0:
             continue
@@ -76,7 +77,7 @@ def worker_disc(n, steps):
     for _ in range(steps):
         sim.step()
     wall, cpu = (time.perf_counter() - w0) / steps, (time.process_time() - c0) / steps
-    steps_per_orbit = sim.time_unit / ((sim.t - t0) / steps)
+    steps_per_orbit = sim.params.output.time_unit / ((sim.t - t0) / steps)
     return {"n": n, "wall_s_per_step": wall, "cpu_s_per_step": cpu, "steps_per_orbit": steps_per_orbit,
             "wall_s_per_orbit": wall * steps_per_orbit, "cpu_s_per_orbit": cpu * steps_per_orbit,
             "load": _util.load_average()}

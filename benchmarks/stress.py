@@ -1,9 +1,9 @@
-"""Stability stress tests (issue 5): `make stress`, or
+"""Stability stress tests (timestep safety, particle penetration, extremes, conservation): `make stress`, or
 
     python benchmarks/stress.py [--parts safety,penetration,extremes,conservation] [--jobs 2] [--quick]
 
 Writes results/stress/{safety,penetration,extremes,conservation,conservation_series}.csv and
-results/stress/summary.md (the tables of docs/STABILITY.md). Every run is single-threaded
+results/stress/summary.md (the tables of docs/stability.md). Every run is single-threaded
 (NUMBA_NUM_THREADS=1) and `--jobs` runs go in parallel; the longest run goes first.
 
 Low-resolution versions of the reference model (params/reference.yaml with the `figures`
@@ -111,56 +111,85 @@ def cases(quick=False):
 
 
 # ---------------------------------------------------------------------------------- worker
-def _tracked_class():
+def total_lz(sim):
+    """Total angular momentum about the origin, gas + bodies."""
     import numpy as np
-    from sphcore.simulation import Simulation
+    g, b = sim.gas, sim.bodies
+    return float(np.sum(g.m * (g.x * g.vy - g.y * g.vx)) + np.sum(b.m * (b.x * b.vy - b.y * b.vx)))
 
-    class Tracked(Simulation):
-        """Simulation that records the largest energy ratio of any step and the angular momentum
-        carried off by removed particles, per channel (the run itself is unchanged)."""
-        emax = 0.0
-        lz_in = lz_out = lz_acc = 0.0
 
-        def _check_energy(self):
-            ratio, _ = self._energy_ratio()
+class Tracker:
+    """Watches a run through its hooks (the run itself is unchanged): the largest energy ratio
+    v^2 r / (G M_star) of any step, and the angular momentum carried off by removed particles,
+    per channel (inner boundary, outer boundary, accretion).
+
+    The energy check of a step looks at the state before that step's removal, so the ratio is
+    taken both in `removal` (all particles still there) and in `step` (after the step: the
+    same state when nothing was removed, a subset of it otherwise), and of the state a run
+    stopped in (`stopped`). The Lz of the particles removed through a boundary is summed from
+    the removal codes; the accretion channel is what else the removal changed, total Lz before
+    (`removal`) - total Lz after (the next `step`) - inner - outer (global stepping: nothing
+    else changes Lz between the removal and the end of the step)."""
+
+    def __init__(self, sim):
+        if sim.params.integrator.individual:
+            raise ValueError("Tracker: the accretion channel's Lz needs global stepping")
+        self.emax = 0.0
+        self.lz_in = self.lz_out = self.lz_acc = 0.0
+        self.pending = None      # (Lz before, inner, outer) of a removal not yet closed
+        sim.hooks.on_removal.append(self.removal)
+        sim.hooks.on_step.append(self.step)
+
+    def energy(self, sim):
+        if sim.gas.n:
+            ratio, _ = sim.energy_ratio()
             if math.isfinite(ratio):
                 self.emax = max(self.emax, ratio)
-            super()._check_energy()
 
-        def total_lz(self):
-            p, b = self.p, self.b
-            return float(np.sum(p["m"] * (p["x"] * p["vy"] - p["y"] * p["vx"]))
-                         + np.sum(b["m"] * (b["x"] * b["vy"] - b["y"] * b["vx"])))
+    def removal(self, sim, code):
+        self.energy(sim)
+        g = sim.gas
+        lz = g.m * (g.x * g.vy - g.y * g.vx)
+        inner, outer = float(lz[code == 1].sum()), float(lz[code == 2].sum())
+        self.pending = (total_lz(sim), inner, outer)
 
-        def _remove_particles(self):
-            p, b = self.p, self.b
-            pid = p["pid"].copy()
-            lz = p["m"] * (p["x"] * p["vy"] - p["y"] * p["vx"])
-            r2 = (p["x"] - b["x"][0]) ** 2 + (p["y"] - b["y"][0]) ** 2
-            before = self.total_lz()
-            super()._remove_particles()
-            gone = ~np.isin(pid, self.p["pid"])
-            if gone.any():
-                inner = gone & (r2 < self.r_in ** 2)
-                outer = gone & (r2 > self.r_out ** 2)
-                self.lz_in += float(lz[inner].sum())
-                self.lz_out += float(lz[outer].sum())
-                self.lz_acc += (before - self.total_lz()) - float(lz[inner].sum()) - float(lz[outer].sum())
+    def close_removal(self, sim):
+        if self.pending is not None:
+            before, inner, outer = self.pending
+            self.pending = None
+            self.lz_in += inner
+            self.lz_out += outer
+            self.lz_acc += (before - total_lz(sim)) - inner - outer
 
-    return Tracked
+    def step(self, sim):
+        self.close_removal(sim)
+        self.energy(sim)
+
+    def stopped(self, sim, exc):
+        """After a SimulationError: the checks after the evaluation (energy, timestep floor)
+        raise with the state they checked; a removal that emptied the run is not closed."""
+        if sim.gas.n == 0:
+            self.pending = None
+            return
+        self.close_removal(sim)
+        tb = exc.__traceback__
+        while tb.tb_next is not None:
+            tb = tb.tb_next
+        if tb.tb_frame.f_code.co_name != "check_finite":   # a non-finite evaluation: no energy check ran
+            self.energy(sim)
 
 
 def _profile(sim):
     import numpy as np
     from sphcore import diagnostics
     edges = np.linspace(*PROFILE_EDGES)
-    return diagnostics.azimuthal_profile(sim.p["x"], sim.p["y"], sim.p["m"], edges,
-                                         centre=(sim.b["x"][0], sim.b["y"][0]))
+    g, b = sim.gas, sim.bodies
+    return diagnostics.azimuthal_profile(g.x, g.y, g.m, edges, centre=(b.x[0], b.y[0]))
 
 
 def _snapshot(sim):
-    p, b = sim.p, sim.b
-    return dict(x=p["x"] - b["x"][0], y=p["y"] - b["y"][0], h=p["h"].copy(), pid=p["pid"].copy())
+    g, b = sim.gas, sim.bodies
+    return dict(x=g.x - b.x[0], y=g.y - b.y[0], h=g.h.copy(), pid=g.pid.copy())
 
 
 def _penetration(snaps, dt_orbits):
@@ -203,52 +232,56 @@ def _penetration(snaps, dt_orbits):
 def run_case(case):
     import numpy as np
     from sphcore import config
-    from sphcore.simulation import SimulationError
+    from sphcore.simulation import Simulation, SimulationError
 
-    Tracked = _tracked_class()
     user = merged(BASE, case["user"])
     cfg = config.validate(user)
     t0 = time.perf_counter()
-    sim = Tracked.from_config(cfg, log=lambda m: None)
-    lz0 = sim.total_lz()
+    sim = Simulation.from_config(cfg, log=lambda m: None)
+    track = Tracker(sim)
+    unit = sim.params.output.time_unit
+    lz0 = total_lz(sim)
     status, message = "ran", ""
     snaps, series = [], []
-    next_snap = case.get("snap_from", math.inf) * sim.time_unit
+    next_snap = case.get("snap_from", math.inf) * unit
     next_series = 0.0
-    until = case["until"] * sim.time_unit
-    every_series = 500.0 * sim.time_unit if case["part"] == "conservation" else math.inf
+    until = case["until"] * unit
+    every_series = 500.0 * unit if case["part"] == "conservation" else math.inf
 
     def budget():
-        disc = float(sim.p["m"].sum())
-        acc = float(sim.b["accreted"][1:].sum())
-        m_res = (disc + acc + sim.lost_inner + sim.lost_outer - sim.mass_initial) / sim.mass_initial
-        lz = sim.total_lz()
+        disc = float(sim.gas.m.sum())
+        acc = float(sim.bodies.accreted[1:].sum())
+        led = sim.ledger
+        m_res = (disc + acc + led.lost_inner + led.lost_outer - sim.mass_initial) / sim.mass_initial
+        lz = total_lz(sim)
         a, e = sim.elements()
-        return dict(t=sim.t / sim.time_unit, n=sim.p["x"].size, disc_mass=disc, accreted=acc,
-                    lost_inner=sim.lost_inner, lost_outer=sim.lost_outer, mass_residual=m_res,
-                    lz=lz / lz0, lz_lost_inner=sim.lz_in / lz0, lz_lost_outer=sim.lz_out / lz0,
-                    lz_accretion=sim.lz_acc / lz0,
-                    lz_residual=(lz + sim.lz_in + sim.lz_out + sim.lz_acc - lz0) / lz0,
-                    planet_a=float(a[0]), planet_m_mjup=float(sim.b["m"][1]) / 9.547919e-4)
+        return dict(t=sim.t / unit, n=sim.gas.n, disc_mass=disc, accreted=acc,
+                    lost_inner=led.lost_inner, lost_outer=led.lost_outer, mass_residual=m_res,
+                    lz=lz / lz0, lz_lost_inner=track.lz_in / lz0, lz_lost_outer=track.lz_out / lz0,
+                    lz_accretion=track.lz_acc / lz0,
+                    lz_residual=(lz + track.lz_in + track.lz_out + track.lz_acc - lz0) / lz0,
+                    planet_a=float(a[0]), planet_m_mjup=float(sim.bodies.m[1]) / 9.547919e-4)
 
     try:
         while sim.t < until:
             if sim.t >= next_snap:
                 snaps.append(_snapshot(sim))
-                next_snap += case["snap_every"] * sim.time_unit
+                next_snap += case["snap_every"] * unit
             if sim.t >= next_series:
                 series.append(budget())
                 next_series += every_series
             sim.step()
     except SimulationError as exc:
         status, message = "stopped", str(exc)
+        track.stopped(sim, exc)
     wall = time.perf_counter() - t0
-    finite = all(bool(np.all(np.isfinite(sim.p[k]))) for k in ("x", "y", "vx", "vy", "sigma", "h"))
+    g = sim.gas
+    finite = all(bool(np.all(np.isfinite(getattr(g, k)))) for k in ("x", "y", "vx", "vy", "sigma", "h"))
     row = dict(part=case["part"], name=case["name"], status=status, message=message,
-               t_end=sim.t / sim.time_unit, until=case["until"], steps=sim.step_count,
-               n_end=sim.p["x"].size, n_start=cfg["disc"]["n_particles"],
-               mass_left=float(sim.p["m"].sum()) / sim.mass_initial,
-               emax=sim.emax, finite_state=finite, wall_s=round(wall, 1))
+               t_end=sim.t / unit, until=case["until"], steps=sim.step_count,
+               n_end=g.n, n_start=cfg["disc"]["n_particles"],
+               mass_left=float(g.m.sum()) / sim.mass_initial,
+               emax=track.emax, finite_state=finite, wall_s=round(wall, 1))
     extra = {}
     if case["part"] == "safety":
         row.update(h_over_r=case["h_over_r"], safety=case["safety"], seed=case["seed"])
@@ -261,7 +294,7 @@ def run_case(case):
         extra["series"] = series
         row.update({k: v for k, v in series[-1].items() if k not in ("t", "n")})
     print(f"[{row['wall_s']:7.1f} s] {case['part']:>12} {case['name']:<36} {status} "
-          f"steps={sim.step_count} emax={sim.emax:.3g} {message[:160]}", flush=True)
+          f"steps={sim.step_count} emax={track.emax:.3g} {message[:160]}", flush=True)
     return row, extra
 
 

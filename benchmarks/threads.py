@@ -39,7 +39,7 @@ def worker(n, pairs):
             t0 = time.perf_counter()
             sim.step()
             ms[threads] = 1e3 * (time.perf_counter() - t0)
-        rows.append({"pair": k, "n": int(sim.p["x"].size), "wall_ms_1_thread": ms[1], "wall_ms_2_threads": ms[2],
+        rows.append({"pair": k, "n": int(sim.gas.n), "wall_ms_1_thread": ms[1], "wall_ms_2_threads": ms[2],
                      "speedup": ms[1] / ms[2], "load": _util.load_average()})
     return {"rows": rows}
 
