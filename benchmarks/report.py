@@ -55,7 +55,7 @@ def main():
     if s:
         print("\n## passes\n")
         one = [r for r in s if r["threads"] == 1]
-        passes = ["hilbert_order", "leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor",
+        passes = ["reorder", "leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor",
                   "leaf_force",
                   "gas_accel_from_bodies", "particle_timesteps", "step"]
         print(table(one, ["load"] + [f"cpu_ms_{p}" for p in passes], ["load"] + passes))

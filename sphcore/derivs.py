@@ -67,7 +67,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     visc = params.visc
     full = active is None or bool(active.all())
     if full:
-        vx, vy, sigma = timer("hilbert_order", gas.reorder, ws, vx, vy, sigma)
+        vx, vy, sigma = timer("reorder", gas.reorder, ws, vx, vy, sigma)
     rows = None if full else active.view(np.uint8)
     x, y, m = gas.x, gas.y, gas.m
     n = x.size
