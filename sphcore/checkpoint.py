@@ -38,7 +38,7 @@ def to_dataset(sim) -> xr.Dataset:
     data["rec_time"] = ("record", np.asarray(r["time"], dtype=np.float64))
     for k in ("x", "y", "vx", "vy", "m", "a", "e", "accreted"):
         data[f"rec_{k}"] = (("record", "planet"), np.asarray(r[k], dtype=np.float64).reshape(nrec, npl))
-    for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt"):
+    for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt", "star_x", "star_y"):
         data[f"rec_{k}"] = ("record", np.asarray(r[k], dtype=np.float64))
     data["rec_n"] = ("record", np.asarray(r["n"], dtype=np.int64))
     ev = sim.ledger.events
@@ -122,7 +122,7 @@ def restore(sim, ds, stored_cfg):
     r["time"] = list(ds["rec_time"].values)
     for k in ("x", "y", "vx", "vy", "m", "a", "e", "accreted"):
         r[k] = [row for row in ds[f"rec_{k}"].values]
-    for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt", "n"):
+    for k in ("disc_mass", "lost_inner", "lost_outer", "lz", "dt", "n", "star_x", "star_y"):
         r[k] = list(ds[f"rec_{k}"].values)
     sim.ledger.events = {"time": list(ds["acc_time"].values), "planet": list(ds["acc_planet"].values),
                          "mass": list(ds["acc_mass"].values)}

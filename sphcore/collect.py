@@ -14,8 +14,9 @@ time_orbits            (time)                      orbits (output.time_unit 'orb
 time_s                 (time)                      s
 a, e                   (time, planet)              AU, 1 (osculating, relative to the star)
 mass                   (time, planet)              Mjup
-r_planet               (time, planet)              AU (distance to the coordinate origin)
-x_planet, y_planet     (time, planet)              AU
+r_planet               (time, planet)              AU (distance to the star)
+x_planet, y_planet     (time, planet)              AU (relative to the star)
+star_x, star_y         (time)                      AU (the star in the inertial frame)
 accreted_mass          (time, planet)              Mjup (cumulative, this run)
 accretion_rate         (time, planet)              Mjup/yr (events binned on the record times)
 disc_mass              (time)                      Msun
@@ -115,21 +116,24 @@ def collect(ds: xr.Dataset, source: str = "") -> xr.Dataset:
     data = {}
     mj = units.MJUP_MSUN
     if n_planets:
-        x, y = ds["rec_x"].values, ds["rec_y"].values
+        # positions relative to the star: once a planet is free the star moves (momentum carried
+        # off through the open boundaries), and the paper's "distance to the central object" is r_p - r_star
+        x = ds["rec_x"].values - ds["rec_star_x"].values[:, None]
+        y = ds["rec_y"].values - ds["rec_star_y"].values[:, None]
         data["a"] = _var(("time", "planet"), ds["rec_a"].values, "AU", "osculating semi-major axis relative to the star")
         data["e"] = _var(("time", "planet"), ds["rec_e"].values, "1", "osculating eccentricity relative to the star")
         data["mass"] = _var(("time", "planet"), ds["rec_m"].values / mj, "Mjup", "planet mass")
-        data["r_planet"] = _var(("time", "planet"), np.hypot(x, y), "AU",
-                         "radial distance of the planet from the coordinate origin (the star's initial position; "
-                         "the star moves by less than m_p/M_star * a)")
-        data["x_planet"] = _var(("time", "planet"), x, "AU", "planet x position")
-        data["y_planet"] = _var(("time", "planet"), y, "AU", "planet y position")
+        data["r_planet"] = _var(("time", "planet"), np.hypot(x, y), "AU", "distance of the planet to the star")
+        data["x_planet"] = _var(("time", "planet"), x, "AU", "planet x position relative to the star")
+        data["y_planet"] = _var(("time", "planet"), y, "AU", "planet y position relative to the star")
         data["accreted_mass"] = _var(("time", "planet"), ds["rec_accreted"].values / mj, "Mjup",
                                      "gas mass accreted by the planet since the start of this run")
         rate = _binned_rate(t_rec, ds["acc_time"].values, ds["acc_planet"].values, ds["acc_mass"].values, n_planets)
         data["accretion_rate"] = _var(("time", "planet"), rate / mj * yr, "Mjup/yr",
                                       "accretion rate: accreted mass in the interval (time[k-1], time[k]] "
                                       "divided by its length (0 at the first record)")
+    data["star_x"] = _var(("time",), ds["rec_star_x"].values, "AU", "star x position (inertial frame)")
+    data["star_y"] = _var(("time",), ds["rec_star_y"].values, "AU", "star y position (inertial frame)")
     data["disc_mass"] = _var(("time",), ds["rec_disc_mass"].values, "Msun", "gas mass in the disc")
     data["mass_lost_inner"] = _var(("time",), ds["rec_lost_inner"].values, "Msun",
                                    "cumulative gas mass lost through the inner boundary (onto the star)")

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-FORMAT_VERSION = 2   # 2: prescribed fixed orbits and SPH profiles stored
+FORMAT_VERSION = 3   # 2: prescribed fixed orbits and SPH profiles stored; 3: the star's position recorded
 PREFIX = "restart_"
 
 

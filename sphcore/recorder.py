@@ -2,7 +2,7 @@
 
 `Recorder.due(sim)` takes every output whose time has come (several if a step jumped over
 more than one): a record (planet positions, velocities, masses, osculating a and e relative to
-the star, accreted masses, disc mass, mass lost per boundary, total angular momentum, particle
+the star, the star's position, accreted masses, disc mass, mass lost per boundary, total angular momentum, particle
 number, timestep) every output.record_every; an azimuthal Sigma(r) profile (mass in annuli, and
 the mean particle Sigma) every output.profile_every; a kernel-interpolated Sigma map at each of
 output.map_times. The restart file stores all of it (`checkpoint.py`).
@@ -12,7 +12,7 @@ import numpy as np
 from . import diagnostics
 
 RECORD_KEYS = ("time", "x", "y", "vx", "vy", "m", "a", "e", "accreted", "disc_mass", "lost_inner", "lost_outer",
-               "lz", "n", "dt")
+               "lz", "n", "dt", "star_x", "star_y")
 
 
 class Recorder:
@@ -55,6 +55,8 @@ class Recorder:
         r["lz"].append(diagnostics.angular_momentum(gas.x, gas.y, gas.vx, gas.vy, gas.m, b.x, b.y, b.vx, b.vy, b.m))
         r["n"].append(gas.n)
         r["dt"].append(sim.dt_next)
+        r["star_x"].append(float(b.x[0]))
+        r["star_y"].append(float(b.y[0]))
 
     def profile(self, sim):
         gas, b = sim.gas, sim.bodies

@@ -7,6 +7,7 @@ reduces in a fixed order and the netCDF round trip of float64 is exact). A resta
 physics differs is refused with the field named; a corrupted file is detected and skipped.
 """
 import copy
+import math
 import os
 import subprocess
 import sys
@@ -290,3 +291,19 @@ def test_damaged_file_raises_checkpoint_error(one_go, tmp_path, damage):
 def test_missing_restart_file(tmp_path):
     with pytest.raises(io.CheckpointError, match="no such restart file"):
         io.read_verified(str(tmp_path / "restart_000000001.nc"))
+
+
+# ----------------------------------------------------------------------------- (d) collection
+def test_collected_planet_positions_are_relative_to_the_star(one_go_free):
+    """Once a planet is free the star moves (it is integrated, and gas leaves through the open
+    boundaries with its momentum): the collected distance, x and y of a planet are relative to
+    the star, not to the coordinate origin; a and e were always relative to the star."""
+    from sphcore.collect import collect
+    sim, path = one_go_free
+    out = collect(io.read_verified(path))
+    star = np.hypot(out["star_x"].values, out["star_y"].values)
+    assert star[-1] > 0.0                      # the star has moved off the origin
+    rec = sim.recorder.records
+    rel = np.hypot(np.array(rec["x"])[:, 0] - np.array(rec["star_x"]), np.array(rec["y"])[:, 0] - np.array(rec["star_y"]))
+    assert np.allclose(out["r_planet"].values[:, 0], rel, rtol=0, atol=1e-12)
+    assert np.allclose(np.hypot(out["x_planet"], out["y_planet"])[:, 0], rel, rtol=0, atol=1e-12)

@@ -62,8 +62,11 @@ def roche_radius(m_mjup, a, m_star=1.0):
 
 
 def planet_at(ds, t_yr, k=0):
+    """(x, y, mass) of planet k at the record nearest t_yr, x and y in the frame of the maps
+    (inertial; the collected positions are relative to the star)."""
     i = nearest(ds["time"].values, t_yr)
-    return float(ds["x_planet"][i, k]), float(ds["y_planet"][i, k]), float(ds["mass"][i, k])
+    return (float(ds["x_planet"][i, k] + ds["star_x"][i]), float(ds["y_planet"][i, k] + ds["star_y"][i]),
+            float(ds["mass"][i, k]))
 
 
 def polar_map(ds, i_map, n_r=200, n_phi=360):
@@ -98,7 +101,7 @@ def polar_panel(ax, fig, ds, t_orbits, title=""):
     t_yr = float(ds["time_map"][i])
     if "planet" in ds.dims and ds.sizes["planet"]:
         xp, yp, mp = planet_at(ds, t_yr)
-        rr = roche_radius(mp, np.hypot(xp, yp))
+        rr = roche_radius(mp, float(ds["r_planet"][nearest(ds["time"].values, t_yr), 0]))
         ang = np.linspace(0, 2 * np.pi, 200)
         cx, cy = xp + rr * np.cos(ang), yp + rr * np.sin(ang)
         cr, cphi = np.hypot(cx, cy), np.mod(np.arctan2(cy, cx), 2 * np.pi)
