@@ -67,7 +67,7 @@ def lattice(n, seed=1):
 def worker(n, repeat):
     import numpy as np
     from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
-    from sphcore.sph import leafpass, neighbours, reference
+    from sphcore.sph import leafpass, neighbours, passes, reference
     b = lattice(n)
     x, y, vx, vy, m, h, own = b["x"], b["y"], b["vx"], b["vy"], b["m"], b["h"], b["owner"]
     nu = 1e-4
@@ -81,8 +81,8 @@ def worker(n, repeat):
                 t = _util.Timer()
             if variant == "leaf":
                 cand = t.time("tree", lambda *a: leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(*a)), x, y, h)
-                sig = t.time("density", leafpass.leaf_density, x, y, m, h, *cand)[own]
-                ds, div, vg, _, nnb = t.time("gradient", leafpass.leaf_gradient, x, y, vx, vy, m, sig, h, *cand,
+                sig = t.time("density", passes.leaf_density, x, y, m, h, *cand)[own]
+                ds, div, vg, _, nnb = t.time("gradient", passes.leaf_gradient, x, y, vx, vy, m, sig, h, *cand,
                                              True, False)
             else:
                 start, nbr = t.time("tree", neighbours.neighbour_list, x, y, h)
@@ -93,7 +93,7 @@ def worker(n, repeat):
             tau = t.time("stress", shear_tensor, vg, nu, sig)[own]
             cs = np.ones(x.size)
             if variant == "leaf":
-                ax, ay, _ = t.time("force", leafpass.leaf_force, x, y, vx, vy, m, sig, h, sig, div, tau, cs, *cand,
+                ax, ay, _ = t.time("force", passes.leaf_force, x, y, vx, vy, m, sig, h, sig, div, tau, cs, *cand,
                                    visc)
             else:
                 ax, ay, _ = t.time("force", reference.force_pass, x, y, vx, vy, m, sig, h, sig, div, tau, cs, start, nbr,

@@ -28,8 +28,8 @@ from .physics.gravity import body_accelerations, gas_accel_from_bodies
 from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
 from .pointwise import smoothing_length, zero_unless
-from .sph.leafpass import (SLACK, active_leaves, leaf_candidates, leaf_density, leaf_force, leaf_gradient,
-                           leaf_neighbours, reuse_candidates, walked_leaves)
+from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
+from .sph.passes import leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
 from .integrators.timestep import needed_rows_box
 from .state import Derivs

@@ -15,7 +15,8 @@ import numpy as np
 from .checks import count_nonfinite, count_nonfinite_where, first_nonfinite, first_nonpositive, max_energy_ratio
 from .physics.gravity import gas_accel_from_bodies
 from .physics.viscosity import FORCE_TERMS, only
-from .sph.leafpass import leaf_candidates, leaf_force, leaf_neighbours
+from .sph.leafpass import leaf_candidates, leaf_neighbours
+from .sph.passes import leaf_force
 
 # a step that leaves a particle with v^2 r / (G M_star) above this (relative to the star: 1 on
 # a Kepler circle, 2 at escape speed) has blown the energy up; measured maxima in normal runs

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
-from sphcore.sph import leafpass, reference
+from sphcore.sph import leafpass, passes, reference
 from sphcore.sph.neighbours import LEAF, hilbert_order, morton_order, neighbour_list
 
 
@@ -34,11 +34,11 @@ def switches(mg):
 
 def _all_leaf(x, y, vx, vy, m, h, mg):
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sigma = leafpass.leaf_density(x, y, m, h, *nb)
-    ds, div, vgrad, xsph, n_nb = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
+    sigma = passes.leaf_density(x, y, m, h, *nb)
+    ds, div, vgrad, xsph, n_nb = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
     tau = shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, vsig = leafpass.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(mg))
+    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(mg))
     return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
 
 
@@ -99,9 +99,9 @@ def test_reused_candidates_give_bitwise_the_same_sums():
     assert reused[1].size > exact[1].size       # a superset of candidate leaves ...
     exact = leafpass.leaf_neighbours(x, y, h_new, exact)
     reused = leafpass.leaf_neighbours(x, y, h_new, reused)
-    sigma = leafpass.leaf_density(x, y, m, h_new, *exact)
-    a = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *exact, True, True)
-    b = leafpass.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *reused, True, True)
+    sigma = passes.leaf_density(x, y, m, h_new, *exact)
+    a = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *exact, True, True)
+    b = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *reused, True, True)
     for u, v in zip(a, b):                      # ... but the same pairs in the same order
         assert np.array_equal(u, v)
 
