@@ -55,6 +55,9 @@ def to_dataset(sim) -> xr.Dataset:
     data["map_time"] = ("map", np.asarray(rec.maps["time"], dtype=np.float64))
     data["map_sigma"] = (("map", "map_y", "map_x"),
                          np.asarray(rec.maps["sigma"], dtype=np.float64).reshape(-1, npix, npix))
+    if sim.damping_table is not None:   # the wave-damping zones' target v_phi(r)
+        data["damping_r"] = ("damping_bin", sim.damping_table[0])
+        data["damping_vphi"] = ("damping_bin", sim.damping_table[1])
     c = sim.counters
     attrs = {
         "t": sim.t, "t_offset": sim.t_offset, "step": sim.step_count, "dt_next": sim.dt_next,
@@ -133,6 +136,10 @@ def restore(sim, ds, stored_cfg):
                         "sigma_sph": [row for row in ds["prof_sigma_sph"].values]}
     if ds["map_sigma"].shape[1:] == (sim.params.output.map_pixels,) * 2:
         rec.maps = {"time": list(ds["map_time"].values), "sigma": [g for g in ds["map_sigma"].values]}
+    if sim.params.damping is not None:
+        if "damping_r" not in ds:
+            raise io.CheckpointError("disc.damping_*: the restart file has no damping target (written without zones)")
+        sim.damping_table = (ds["damping_r"].values.copy(), ds["damping_vphi"].values.copy())
     sim.derivs = None
 
 

@@ -33,6 +33,12 @@ DEFAULTS = {
         "n_particles": (300000, int, "number of SPH particles at t = 0"),
         "pressure_corrected": (False, bool, "v_phi with the pressure gradient instead of v_kep"),
         "seed": (1, int, "seed of the ring phases of the initial lattice"),
+        "equilibrium_start": (("none", "particle", "binned"), str,
+                              "v_phi^2 = -r a_r from an SPH evaluation at t = 0 (per particle or in radial bins); "
+                              "none: the analytic v_phi"),
+        "damping_in": (0.0, float, "width [AU] of the wave-damping zone inside the inner disc edge; 0: none"),
+        "damping_out": (0.0, float, "width [AU] of the wave-damping zone inside the outer disc edge; 0: none"),
+        "damping_time": (0.1, float, "damping timescale of the zones [local Kepler periods]"),
     },
     "ring": {
         "r0": (0.04, float, "radius of the initial ring peak R0 [AU]"),
@@ -57,11 +63,21 @@ DEFAULTS = {
         "mg": (False, bool, "Monaghan-Gingold artificial viscosity (comparison runs only)"),
         "mg_alpha": (0.0, float, "alpha of the Monaghan-Gingold viscosity"),
         "mg_beta": (1.0, float, "beta of the Monaghan-Gingold viscosity"),
+        "shear_form": (("flebbe", "pairwise"), str, "physical shear viscosity: Flebbe's stress tensor (the paper's) "
+                                                  "or a central pairwise form with the same nu (Monaghan 2005)"),
+        "rav": (False, bool, "artificial viscosity on reconstructed (limited, linearly exact) velocity jumps "
+                             "(Rosswog 2015)"),
+        "rav_alpha": (1.0, float, "alpha of the reconstructed-jump viscosity"),
+        "rav_beta": (2.0, float, "beta of the reconstructed-jump viscosity"),
+        "rav_limiter": (("vanleer", "minmod", "none"), str, "slope limiter of the velocity reconstruction"),
+        "rav_eta_crit": (0.0, float, "r_ij/h_ij below which the reconstruction fades out (Rosswog 2015); 0: off"),
     },
     "sph": {
         "n_neighbours": (100, int, "target number of neighbours inside 2h"),
         "density": (("summation", "continuity"), str, "Sigma = sum_j m_j W_ij, or integrate dSigma/dt (see README)"),
         "h_max": (1.0, float, "cap on the smoothing length [AU] (isolated particles)"),
+        "kernel": (("m4", "wendland_c4"), str, "SPH kernel, support 2h: cubic B-spline (the paper's) or Wendland C4 "
+                                               "(C4 at 1.49 N_nb has M4's resolution at N_nb)"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {
@@ -197,10 +213,11 @@ def _check_physics(cfg):
     for field in ("star_mass", "eos.h_over_r", "sph.h_max", "integrator.courant", "integrator.force",
                   "integrator.viscous", "integrator.safety", "integrator.dt_floor",
                   "output.checkpoint_every", "output.record_every", "output.profile_every",
-                  "gravity.gas_softening"):
+                  "gravity.gas_softening", "disc.damping_time"):
         _positive(cfg, field)
     for field in ("viscosity.nu", "viscosity.bulk_f", "viscosity.xsph_x", "viscosity.mg_alpha",
-                  "viscosity.mg_beta", "gravity.delta", "output.t_ref_radius",
+                  "viscosity.mg_beta", "viscosity.rav_alpha", "viscosity.rav_beta", "viscosity.rav_eta_crit",
+                  "disc.damping_in", "disc.damping_out", "gravity.delta", "output.t_ref_radius",
                   "output.profile_r_min", "output.profile_r_max"):
         _positive(cfg, field, allow_zero=True)
     if cfg["viscosity"]["xsph_x"] > 1:
@@ -241,6 +258,9 @@ def _check_physics(cfg):
             _positive(cfg, field, allow_zero=True)
         if d["boundary_in"] and d["boundary_in"] > d["r_in"]:
             raise ConfigError(f"disc.boundary_in: must be <= disc.r_in, got {d['boundary_in']} > {d['r_in']}")
+        if d["damping_in"] + d["damping_out"] >= d["r_out"] - d["r_in"]:
+            raise ConfigError(f"disc.damping_in: the damping zones ({d['damping_in']} + {d['damping_out']} AU) must be "
+                              f"narrower than the disc ({d['r_out'] - d['r_in']:g} AU)")
         if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
             raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")
         r_in, r_out = d["r_in"], d["r_out"]

@@ -16,6 +16,7 @@ from .checks import count_nonfinite, count_nonfinite_where, first_nonfinite, fir
 from .physics.gravity import gas_accel_from_bodies
 from .physics.viscosity import FORCE_TERMS, only
 from .sph.leafpass import leaf_candidates, leaf_neighbours
+from .derivs import force_options
 from .sph.passes import leaf_force
 
 # a step that leaves a particle with v^2 r / (G M_star) above this (relative to the star: 1 on
@@ -107,8 +108,12 @@ def term_report(sim, i):
     nb = leaf_neighbours(x, y, h, leaf_candidates(x, y, h))
     none = np.zeros_like(d.pressure)
 
+    options = force_options(sim.params, d.gradv)
+
     def alone(pressure, switches):
-        ax, ay, _ = leaf_force(x, y, d.vx, d.vy, m, d.sigma, h, pressure, d.div, d.tau, d.cs, *nb, switches)
+        ax, ay, _ = leaf_force(x, y, d.vx, d.vy, m, d.sigma, h, pressure, d.div, d.tau, d.cs, *nb, switches,
+                               **{**options, "gradv": options["gradv"] if switches.rav else None,
+                                  "pair_nu": options["pair_nu"] if switches.pairwise else None})
         return float(ax[i]), float(ay[i])
 
     terms = {"pressure": alone(d.pressure, only(visc, None))}

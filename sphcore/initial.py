@@ -175,3 +175,20 @@ def circular_body(a, m_p, m_star, e=0.0, phase=0.0):
     v_p = np.sqrt(mu * (1.0 + e) / r_p)
     c, s = np.cos(phase), np.sin(phase)
     return float(r_p * c), float(r_p * s), float(-v_p * s), float(v_p * c)
+
+
+def equilibrium_vphi(x, y, ax, ay, m, x0, y0, mode, r_lo, r_hi, n_bins):
+    """v_phi with v_phi^2 / r = -a_r (a the total acceleration of one SPH evaluation of the initial
+    state: pressure, viscosity, gravity; star at (x0, y0)), so that the SPH radial force balance,
+    including the sharp edges and the lattice's own pressure-gradient error, holds at t = 0
+    (`disc.equilibrium_start`): mode 'particle' per particle, 'binned' from the mass-weighted mean
+    of -r a_r in n_bins radial bins on [r_lo, r_hi], interpolated to the particles. Clipped at 0."""
+    from .physics.damping import radial_table
+
+    dx, dy = x - x0, y - y0
+    r = np.hypot(dx, dy)
+    v2 = -(ax * dx + ay * dy)     # -r a_r
+    if mode == "binned":
+        rc, v2c = radial_table(r, v2, m, r_lo, r_hi, n_bins)
+        v2 = np.interp(r, rc, v2c)
+    return np.sqrt(np.maximum(v2, 0.0))

@@ -41,6 +41,16 @@ class Integrator:
 
 
 @dataclass(frozen=True)
+class Damping:
+    """Wave-damping zones inside the disc edges (`physics/damping.py`); None when off."""
+    r_in: float              # inner disc edge [AU] (disc.r_in)
+    w_in: float              # width of the inner zone [AU]; 0: none
+    r_out: float             # outer disc edge [AU] (disc.r_out)
+    w_out: float             # width of the outer zone [AU]; 0: none
+    time: float              # damping timescale [local Kepler periods]
+
+
+@dataclass(frozen=True)
 class Output:
     """Output cadence, all times in code units."""
     time_unit: float         # one output time unit [code time]
@@ -64,6 +74,7 @@ class RunParams:
     visc: ViscositySwitches  # the viscous terms and their coefficients (physics/viscosity.py)
     nu: float                # kinematic shear viscosity [code]
     summation: bool          # summation density (else the continuity equation)
+    wendland: bool           # the Wendland C4 kernel (else M4)
     n_neighbours: float
     h_max: float
     gas_softening: float     # planet potential softening felt by gas [Roche radii]
@@ -74,6 +85,8 @@ class RunParams:
     r_out: float
     integrator: Integrator
     output: Output
+    damping: Damping | None  # wave-damping zones (disc only)
+    equilibrium_start: str   # 'none', 'particle' or 'binned' (disc.equilibrium_start)
 
     @property
     def n_planets(self):
@@ -110,11 +123,18 @@ class RunParams:
                            body_steps_per_orbit=it["body_steps_per_orbit"],
                            dt_floor=units.years_to_code(it["dt_floor"]), individual=it["individual"],
                            max_levels=it["max_levels"])
+        damping = None
+        if c["setup"] == "disc" and (c["disc"]["damping_in"] > 0.0 or c["disc"]["damping_out"] > 0.0):
+            d = c["disc"]
+            damping = Damping(r_in=d["r_in"], w_in=d["damping_in"], r_out=d["r_out"], w_out=d["damping_out"],
+                              time=d["damping_time"])
         return cls(setup=c["setup"], m_star=c["star_mass"], h_over_r=c["eos"]["h_over_r"], visc=switches, nu=nu,
-                   summation=c["sph"]["density"] == "summation", n_neighbours=float(c["sph"]["n_neighbours"]),
+                   summation=c["sph"]["density"] == "summation", wendland=c["sph"]["kernel"] == "wendland_c4",
+                   n_neighbours=float(c["sph"]["n_neighbours"]),
                    h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
-                   integrator=integ, output=_output(c, r_in, r_out))
+                   integrator=integ, output=_output(c, r_in, r_out), damping=damping,
+                   equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none")
 
 
 def _time_unit(c):

@@ -31,7 +31,7 @@ from . import checkpoint, config as config_mod, driver, failure, initial, integr
 from .derivs import direct, evaluate
 from .failure import SimulationError  # noqa: F401  (part of the API: raised by every failing run)
 from .params import RunParams
-from .physics import sinks
+from .physics import damping, sinks
 from .recorder import Recorder
 from .state import Bodies, Counters, Gas, Ledger
 from .workspace import Workspace
@@ -65,6 +65,7 @@ class Simulation:
         self.mass_initial = 0.0
         self.next_checkpoint = 0.0
         self.stop_requested = None
+        self.damping_table = None      # target (r, v_phi) of the wave-damping zones (`physics/damping.py`)
         self.ledger = Ledger()
         self.counters = Counters()
         self.recorder = Recorder(self.params.output)
@@ -98,7 +99,7 @@ class Simulation:
             b.x[k], b.y[k], b.vx[k], b.vy[k] = initial.circular_body(pl.a, pl.mass, par.m_star, e=pl.e, phase=pl.phase)
             b.m[k] = pl.mass
         b.fix_orbits(par.planets, sim.t)
-        sim._start()
+        sim._start(fresh=True)
         return sim
 
     @classmethod
@@ -128,22 +129,47 @@ class Simulation:
                 raise config_mod.ConfigError(f"{key}: differs from the state's run ({stored[key]!r} there)")
         sim = cls(cfg, log)
         checkpoint.init_from(sim, ds)
-        sim._start()
+        sim._start(fresh=False)
         return sim
 
-    def _start(self):
-        """Zero momentum (free star), the initial mass, one evaluation, the first timestep."""
+    def _start(self, fresh):
+        """Zero momentum (free star), the initial mass, one evaluation, the equilibrium start
+        (a new run only), the damping zones' target, the first timestep."""
         if self.params.star_free:
             self.bodies.zero_momentum(self.gas)
         self.mass_initial = float(np.sum(self.gas.m))
         g = self.gas
         self.evaluate(g.vx, g.vy, g.sigma)
+        if fresh and self.params.equilibrium_start != "none":
+            self._equilibrium_start()
+        if self.params.damping is not None:
+            self.damping_table = damping.target_table(self.gas, self.bodies, self.params.damping)
         self.integrator.start(self)
+
+    def _equilibrium_start(self):
+        """disc.equilibrium_start: v_r = 0 and v_phi^2 = -r a_r from the evaluation just made
+        (`initial.equilibrium_vphi`), then a new evaluation with these velocities."""
+        g, b, d = self.gas, self.bodies, self.cfg["disc"]
+        n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(g.h)))))
+        vphi = initial.equilibrium_vphi(g.x, g.y, g.ax, g.ay, g.m, b.x[0], b.y[0], d["equilibrium_start"],
+                                        d["r_in"], d["r_out"], n_bins)
+        dx, dy = g.x - b.x[0], g.y - b.y[0]
+        r = np.hypot(dx, dy)
+        g.vx = np.ascontiguousarray(-vphi * dy / r)
+        g.vy = np.ascontiguousarray(vphi * dx / r)
+        if self.params.star_free:
+            b.zero_momentum(g)
+        self.evaluate(g.vx, g.vy, g.sigma)
 
     # ------------------------------------------------------------------ the step and its parts
     def step(self):
-        """One step of the integrator (one cycle with individual timesteps), then the hooks."""
+        """One step of the integrator (one cycle with individual timesteps), the wave-damping
+        zones over it, then the hooks."""
+        t0 = self.t
         self.integrator.advance(self)
+        if self.damping_table is not None:
+            damping.apply(self.gas, self.bodies, self.params.m_star, self.params.damping, self.damping_table,
+                          self.t - t0)
         for hook in self.hooks.on_step:
             hook(self)
 

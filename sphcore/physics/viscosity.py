@@ -28,20 +28,32 @@ ViscositySwitches = namedtuple("ViscositySwitches", (
     "mg",         # Monaghan-Gingold artificial viscosity
     "mg_alpha",   # its alpha
     "mg_beta",    # its beta
+    "pairwise",   # a central pairwise shear viscosity with the same nu in place of Flebbe's stress
+    "rav",        # artificial viscosity on reconstructed velocity jumps (Rosswog 2015)
+    "rav_alpha",  # its alpha
+    "rav_beta",   # its beta
+    "rav_limiter",  # slope limiter of the reconstruction: 0 none, 1 van Leer, 2 minmod
+    "rav_eta_crit",  # r_ij/h_ij below which the reconstruction fades out; 0: off
 ))
+
+RAV_LIMITERS = {"none": 0, "vanleer": 1, "minmod": 2}
 
 # the flags of the pair terms of the force pass, with the names a failure report gives them
 # (each can be evaluated alone, `failure.term_report`); pressure and gravity are always on
-FORCE_TERMS = {"shear": "shear", "bulk": "bulk", "mg": "MG"}
+FORCE_TERMS = {"shear": "shear", "bulk": "bulk", "mg": "MG", "pairwise": "pairwise shear", "rav": "RAV"}
 
 
 def switches_from_config(vis: dict, nu: float) -> ViscositySwitches:
     """The record for the `viscosity` section of the parameters, nu in code units."""
-    return ViscositySwitches(shear=bool(nu > 0.0), bulk=bool(vis["bulk"] and vis["bulk_f"] > 0.0),
+    pairwise = bool(nu > 0.0 and vis["shear_form"] == "pairwise")
+    return ViscositySwitches(shear=bool(nu > 0.0 and not pairwise), bulk=bool(vis["bulk"] and vis["bulk_f"] > 0.0),
                              bulk_f=float(vis["bulk_f"]), xsph=bool(vis["xsph"] and vis["xsph_x"] > 0.0),
                              xsph_x=float(vis["xsph_x"]),
                              mg=bool(vis["mg"] and (vis["mg_alpha"] > 0.0 or vis["mg_beta"] > 0.0)),
-                             mg_alpha=float(vis["mg_alpha"]), mg_beta=float(vis["mg_beta"]))
+                             mg_alpha=float(vis["mg_alpha"]), mg_beta=float(vis["mg_beta"]), pairwise=pairwise,
+                             rav=bool(vis["rav"] and (vis["rav_alpha"] > 0.0 or vis["rav_beta"] > 0.0)),
+                             rav_alpha=float(vis["rav_alpha"]), rav_beta=float(vis["rav_beta"]),
+                             rav_limiter=RAV_LIMITERS[vis["rav_limiter"]], rav_eta_crit=float(vis["rav_eta_crit"]))
 
 
 def only(visc: ViscositySwitches, term) -> ViscositySwitches:
@@ -51,7 +63,7 @@ def only(visc: ViscositySwitches, term) -> ViscositySwitches:
 
 def needs_velocity_gradient(visc: ViscositySwitches) -> bool:
     """Does a term need the velocity-gradient tensor of the gradient pass?"""
-    return visc.shear
+    return visc.shear or visc.rav
 
 
 @njit(parallel=True, cache=True)

@@ -17,15 +17,104 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import SIGMA_2D
+from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
 from .leafpass import FM, TINY
 from .neighbours import LEAF
 
 
+@njit(inline="always", cache=True)
+def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj10, gj11, c_ij, inv_s_ij,
+             alpha, beta, limiter, eta_crit):
+    """Artificial viscosity on reconstructed velocity jumps for one pair (Rosswog 2015, MNRAS
+    448, 3628, eqs. 19-23; Rosswog 2020 MAGMA2; Frontiere, Raskin & Owen 2017 CRKSPH).
+
+    The velocities of i and j are linearly reconstructed to the pair midpoint with their
+    (linearly exact) gradients G (G^{ab} = dv^a/dx^b), r_ij = r_i - r_j = (dx, dy):
+        v_i^R = v_i - 1/2 phi_ij G_i r_ij,   v_j^R = v_j + 1/2 phi_ij G_j r_ij,
+        v_ij^R = v_ij - 1/2 phi_ij (G_i + G_j) r_ij        (dv = v_i - v_j)
+    with a symmetric slope limiter of A_ij = (r_ij . G_i r_ij) / (r_ij . G_j r_ij):
+        limiter 1, van Leer:  phi = max(0, min(1, 4 A / (1 + A)^2))
+        limiter 2, minmod:    phi = max(0, min(A, 1/A))
+        limiter 0:            phi = 1
+    and, if eta_crit > 0, phi *= exp(-((eta - eta_crit)/0.2)^2) for
+    eta = r_ij/h_ij < eta_crit (Rosswog 2015: close pairs see the full jump). Then the
+    Monaghan-Gingold form
+        mu_ij = h_ij v_ij^R . r_ij / (r_ij^2 + 0.01 h_ij^2)  if v_ij^R . r_ij < 0 (and r < 2 h_ij), else 0
+        Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) <1/Sigma>_ij,   dv_i/dt = -sum_j m_j Pi_ij grad_i W_ij,
+    with c_ij = (c_i + c_j)/2 and <1/Sigma>_ij = (1/Sigma_i + 1/Sigma_j)/2 = inv_s_ij (the MG of
+    `hydro.force_pass` has 1/((Sigma_i + Sigma_j)/2); the mean of the inverses saves a division).
+    A smooth (linear) flow, e.g. the Keplerian shear over h, has v_ij^R ~ 0: no dissipation;
+    a particle-scale velocity jump is not reconstructed and is damped as by the standard AV.
+    Pi_ij is symmetric in i, j (A -> 1/A leaves phi unchanged): momentum and angular momentum
+    are conserved as by MG. Written with selects only (no branches), so the pair loop stays
+    vectorised. Returns (Pi_ij, mu_ij) (mu <= 0)."""
+    gix = gi00 * dx + gi01 * dy
+    giy = gi10 * dx + gi11 * dy
+    gjx = gj00 * dx + gj01 * dy
+    gjy = gj10 * dx + gj11 * dy
+    ai = dx * gix + dy * giy
+    aj = dx * gjx + dy * gjy
+    prod = ai * aj
+    ssum = ai + aj
+    # one division for either limiter: van Leer 4 A/(1+A)^2 = 4 a_i a_j / (a_i + a_j)^2,
+    # minmod min(A, 1/A) = min(|a_i|, |a_j|) / max(|a_i|, |a_j|)
+    num = 4.0 * prod if limiter == 1 else min(abs(ai), abs(aj))
+    den = ssum * ssum if limiter == 1 else max(abs(ai), abs(aj))
+    phi = num / max(den, 1e-300)
+    phi = phi if prod > 0.0 else 0.0
+    phi = min(phi, 1.0) if limiter != 0 else 1.0
+    if eta_crit > 0.0:
+        e = (min(q, eta_crit) - eta_crit) / 0.2
+        phi *= math.exp(-e * e)
+    vrx = dvx - 0.5 * phi * (gix + gjx)
+    vry = dvy - 0.5 * phi * (giy + gjy)
+    vdotr = vrx * dx + vry * dy
+    hij = 0.5 * sh
+    mu = hij * vdotr / (r2 + 0.01 * hij * hij)
+    approach = (vdotr < 0.0) & (r2 < sh * sh)
+    mu = mu if approach else 0.0
+    return (-alpha * c_ij * mu + beta * mu * mu) * inv_s_ij, mu
+
+
+@njit(parallel=True, cache=True)
+def corrected_gradient(vgrad, cmat, out=None):
+    """Linearly exact velocity gradient G_i = V_i C_i^{-1} (Rosswog 2015, MNRAS 448, 3628,
+    eq. 15; Garcia-Senz et al. 2012 IAD): vgrad the standard SPH gradient V_i^{ab} = sum_j V_j
+    (v_j - v_i)^a dW_ij/dx_i^b, cmat (n, 3) = C_i (xx, xy, yy) of `leaf_gradient`; then
+    G^{ab} = V^{ac} (C^{-1})^{cb} = dv^a/dx^b exactly for v linear in x. Where det C is
+    below 1e-3 of C's squared trace (a particle without neighbours on one side) the standard
+    gradient is used. Returned as (4, n), rows G^xx, G^xy, G^yx, G^yy (contiguous per component,
+    for the vectorised loads of `leaf_force`); into out (4, n) if given."""
+    n = cmat.shape[0]
+    g = np.empty((4, n)) if out is None else out
+    for i in prange(n):
+        cxx = cmat[i, 0]
+        cxy = cmat[i, 1]
+        cyy = cmat[i, 2]
+        det = cxx * cyy - cxy * cxy
+        tr = cxx + cyy
+        if abs(det) > 1e-3 * tr * tr:
+            ixx = cyy / det
+            ixy = -cxy / det
+            iyy = cxx / det
+            for a in range(2):
+                va0 = vgrad[i, a, 0]
+                va1 = vgrad[i, a, 1]
+                g[2 * a, i] = va0 * ixx + va1 * ixy
+                g[2 * a + 1, i] = va0 * ixy + va1 * iyy
+        else:
+            for a in range(2):
+                g[2 * a, i] = vgrad[i, a, 0]
+                g[2 * a + 1, i] = vgrad[i, a, 1]
+    return g
+
+
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None):
+def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendland=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
-    the j = i candidate); into out if given."""
+    the j = i candidate); into out if given. wendland: None the M4 kernel, True Wendland C4
+    (a compile-time choice: `wendland is None` is resolved by the argument's type, so the M4
+    code is the same as without the option)."""
     n = x.size
     n_leaf = cstart.size - 1
     sigma = np.empty(n) if out is None else out
@@ -61,24 +150,37 @@ def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None):
                     r = math.sqrt(dx * dx + dy * dy)
                     inv = 2.0 / (hi + h[j])
                     q = r * inv
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
-                    s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+                    if wendland is None:
+                        a = max(2.0 - q, 0.0)
+                        b = max(1.0 - q, 0.0)
+                        s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+                    else:
+                        s += m[j] * inv * inv * w_c4_shape(q)
                 run0 = other * LEAF
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
-            sigma[i] = SIGMA_2D * s
+            if wendland is None:
+                sigma[i] = SIGMA_2D * s
+            else:
+                sigma[i] = SIGMA_WC4 * s
     return sigma
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None,
-                  out=None):
+                  out=None, wendland=None, cmat=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     The quantities of `reference.gradient_pass` (without its density sum): dsigma, div,
     vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb. out = (dsigma, div,
     vgrad, xsph, n_nb, vol): arrays of those shapes (vgrad (1, 2, 2), xsph (1, 2) when not
-    wanted) and vol (n) scratch, used instead of new ones.
+    wanted) and vol (n) scratch, used instead of new ones. wendland: None M4, True Wendland C4
+    (compile-time, as in `leaf_density`).
+
+    cmat (n, 3), if given (with want_gradient): the gradient-correction matrix of the linearly
+    exact gradient (Rosswog 2015, MNRAS 448, 3628, eqs. 13-15; `corrected_gradient`),
+        C_i^{ab} = sum_j V_j (r_j - r_i)^a dW_ij/dx_i^b,  V_j = m_j / Sigma_j,
+    which is symmetric (grad W is along r_ij): stored as xx, xy, yy. With it
+    (grad v)_i = vgrad_i C_i^{-1} is exact for a linear velocity field.
     """
     n = x.size
     n_leaf = cstart.size - 1
@@ -115,6 +217,9 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
             cx = 0.0
             cy = 0.0
             cnt = 0
+            kxx = 0.0
+            kxy = 0.0
+            kyy = 0.0
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
@@ -146,9 +251,12 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                     d = 1.0 / (sh * r2c * ss)
                     inv = 2.0 * r2c * ss * d
                     q = r * inv
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
+                    if wendland is None:
+                        a = max(2.0 - q, 0.0)
+                        b = max(1.0 - q, 0.0)
+                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
+                    else:
+                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * ss * d * rr)
                     dvx = vx[j] - vxi
                     dvy = vy[j] - vyi
                     mj = m[j]
@@ -160,8 +268,15 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                         gxy += vj * dvx * dy
                         gyx += vj * dvy * dx
                         gyy += vj * dvy * dy
+                        if cmat is not None:
+                            kxx -= vj * dx * dx
+                            kxy -= vj * dx * dy
+                            kyy -= vj * dy * dy
                     if want_xsph:
-                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        if wendland is None:
+                            wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        else:
+                            wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
                         cx += wx * dvx
                         cy += wx * dvy
                 run0 = other * LEAF
@@ -174,6 +289,10 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                 vgrad[i, 0, 1] = gxy
                 vgrad[i, 1, 0] = gyx
                 vgrad[i, 1, 1] = gyy
+                if cmat is not None:
+                    cmat[i, 0] = kxx
+                    cmat[i, 1] = kxy
+                    cmat[i, 2] = kyy
             if want_xsph:
                 xsph[i, 0] = cx
                 xsph[i, 1] = cy
@@ -181,17 +300,37 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None):
+def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None,
+               wendland=None, gradv=None, pair_nu=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
     visc: the `physics.viscosity.ViscositySwitches` record. out = (ax, ay, vsig, scratch): the
-    outputs (n each) and a (5, n) scratch, used instead of new arrays."""
+    outputs (n each) and a (5, n) scratch, used instead of new arrays. wendland: None M4, True
+    Wendland C4 (compile-time, as in `leaf_density`).
+
+    gradv (4, n), if given: adds the artificial viscosity on reconstructed velocity jumps
+    (`rav_pair`; Rosswog 2015 MNRAS 448, 3628, sect. 2.3; Frontiere, Raskin & Owen 2017) to the
+    pair coefficient of the main loop (no second loop), gradv = the linearly exact velocity
+    gradient (`corrected_gradient`), with visc.rav_alpha, rav_beta, rav_limiter (0 none, 1 van
+    Leer, 2 minmod) and rav_eta_crit (0: off).
+
+    pair_nu, if given (a float nu): a central pairwise shear viscosity in place of Flebbe's
+    stress (Monaghan 2005, Rep. Prog. Phys. 68, 1703, sect. 5.2; Espanol & Revenga 2003;
+    Meglicki, Wickramasinghe & Bicknell 1993), for every pair (not only approaching ones):
+        dv_i/dt = sum_j m_j 8 nu / Sigma_ij (v_ij . r_ij) / (r_ij^2 + 0.01 h_ij^2) grad_i W_ij,
+    Sigma_ij = (Sigma_i + Sigma_j)/2; 2 (d + 2) = 8 in 2D makes its continuum shear viscosity
+    nu (the MG alpha term with alpha c h -> 8 nu); it conserves angular momentum pairwise and
+    acts on every pair separation, so it sees particle-scale modes."""
     want_shear = visc.shear
     want_bulk = visc.bulk
     bulk_f = visc.bulk_f
     want_mg = visc.mg
     mg_alpha = visc.mg_alpha
     mg_beta = visc.mg_beta
+    rav_alpha = visc.rav_alpha
+    rav_beta = visc.rav_beta
+    rav_limiter = visc.rav_limiter
+    rav_eta_crit = visc.rav_eta_crit
     n = x.size
     n_leaf = cstart.size - 1
     if out is None:
@@ -233,9 +372,20 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
             ti1 = t1[i]
             ti2 = t2[i]
             csi = cs[i]
+            gi00 = 0.0
+            gi01 = 0.0
+            gi10 = 0.0
+            gi11 = 0.0
+            if gradv is not None:
+                gi00 = gradv[0, i]
+                gi01 = gradv[1, i]
+                gi10 = gradv[2, i]
+                gi11 = gradv[3, i]
             axi = 0.0
             ayi = 0.0
             vmax = 0.0
+            s8 = 0.0
+            inv_csi = 1.0 / csi
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
@@ -263,9 +413,12 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         sh = hi + h[j]
                         inv = 2.0 / sh
                         q = r * inv
-                        a = max(2.0 - q, 0.0)
-                        b = max(1.0 - q, 0.0)
-                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                        if wendland is None:
+                            a = max(2.0 - q, 0.0)
+                            b = max(1.0 - q, 0.0)
+                            fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                        else:
+                            fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
                         vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
                         hij = 0.5 * sh
                         mu = hij * vdotr / (r2 + 0.01 * hij * hij)
@@ -277,6 +430,27 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         g = m[j] * pi_ij * fac
                         axi -= g * dx
                         ayi -= g * dy
+                if pair_nu is not None:
+                    for jj in range(nj):
+                        j = j0 + jj
+                        dx = xi - x[j]
+                        dy = yi - y[j]
+                        r2 = dx * dx + dy * dy
+                        r = math.sqrt(r2)
+                        sh = hi + h[j]
+                        inv = 2.0 / sh
+                        q = r * inv
+                        if wendland is None:
+                            a = max(2.0 - q, 0.0)
+                            b = max(1.0 - q, 0.0)
+                            fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                        else:
+                            fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
+                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                        hij = 0.5 * sh
+                        g = m[j] * (16.0 * pair_nu / (si + sigma[j])) * vdotr / (r2 + 0.01 * hij * hij) * fac
+                        axi += g * dx
+                        ayi += g * dy
                 for jj in range(nj):
                     j = j0 + jj
                     dx = xi - x[j]
@@ -289,10 +463,13 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                     d = 1.0 / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
                     inv = 2.0 * r2c * d
                     q = r * inv
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
                     # m_j (1/r) dW/dr: grad_i W_ij = (x_i - x_j) (1/r) dW/dr
-                    g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
+                    if wendland is None:
+                        a = max(2.0 - q, 0.0)
+                        b = max(1.0 - q, 0.0)
+                        g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
+                    else:
+                        g = m[j] * SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * d * rr)
                     coef = -(pi_s2 + ps2[j])
                     if want_bulk:
                         # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
@@ -301,6 +478,18 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         sdiv = divi + div[j]
                         dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
                         coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
+                    if gradv is not None:
+                        pi_ij, mu = rav_pair(dx, dy, r2, q, sh, vxi - vx[j], vyi - vy[j], gi00, gi01, gi10, gi11,
+                                             gradv[0, j], gradv[1, j], gradv[2, j], gradv[3, j],
+                                             0.5 * (csi + cs[j]), 0.5 * (inv_si + inv_s[j]), rav_alpha, rav_beta,
+                                             rav_limiter, rav_eta_crit)
+                        coef -= pi_ij
+                        # signal term: (sum_j (mu_ij / c_i)^8)^(1/8) c_i, between max_j |mu_ij| and
+                        # N_nb^(1/8) = 1.8 times it; a sum (not a max) keeps the loop vectorised
+                        u = mu * inv_csi
+                        u2 = u * u
+                        u4 = u2 * u2
+                        s8 += u4 * u4
                     ex = coef * dx
                     ey = coef * dy
                     if want_shear:
@@ -316,5 +505,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
             ax[i] = axi
             ay[i] = ayi
+            if gradv is not None:
+                vmax = max(vmax, csi * math.sqrt(math.sqrt(math.sqrt(s8))))
             vsig[i] = vmax
     return ax, ay, vsig

@@ -14,12 +14,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import dw_m4, w_m4
+from .kernels import dw_kernel, w_kernel
 
 
 @njit(parallel=True, cache=True)
-def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsph):
-    """Density sum, continuity rate, velocity divergence and gradient, XSPH correction.
+def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsph, kernel=0):
+    """Density sum, continuity rate, velocity divergence and gradient, XSPH correction
+    (kernel: 0 M4, 1 Wendland C4, `kernels.KERNEL_IDS`).
 
     Returns
       sigma_sum[i] = sum_j m_j W_ij + m_i W(0, h_i)                 (summation density)
@@ -43,7 +44,7 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
         vyi = vy[i]
         hi = h[i]
         si = sigma[i]
-        rho_sum = m[i] * w_m4(0.0, hi)
+        rho_sum = m[i] * w_kernel(kernel, 0.0, hi)
         drate = 0.0
         gxx = 0.0
         gxy = 0.0
@@ -58,8 +59,8 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
             r = math.sqrt(dx * dx + dy * dy)
             hij = 0.5 * (hi + h[j])
             mj = m[j]
-            rho_sum += mj * w_m4(r, hij)
-            fac = dw_m4(r, hij) / r if r > 0.0 else 0.0
+            rho_sum += mj * w_kernel(kernel, r, hij)
+            fac = dw_kernel(kernel, r, hij) / r if r > 0.0 else 0.0
             gwx = fac * dx
             gwy = fac * dy
             dvx = vx[j] - vxi
@@ -72,7 +73,7 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
                 gyx += vj * dvy * gwx
                 gyy += vj * dvy * gwy
             if want_xsph:
-                wx = 2.0 * mj / (si + sigma[j]) * w_m4(r, hij)
+                wx = 2.0 * mj / (si + sigma[j]) * w_kernel(kernel, r, hij)
                 cx += wx * dvx
                 cy += wx * dvy
         sigma_sum[i] = rho_sum
@@ -91,8 +92,8 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
 
 
 @njit(parallel=True, cache=True)
-def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc):
-    """Hydrodynamic acceleration of every particle.
+def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc, kernel=0):
+    """Hydrodynamic acceleration of every particle (kernel: 0 M4, 1 Wendland C4).
 
     pressure (docs/physics.md):  dv_i/dt = - sum_j m_j (p_i/S_i^2 + p_j/S_j^2) grad_i W_ij
     shear (eq. 16):         dv_i^a/dt = sum_j m_j (tau_i^{ab} + tau_j^{ab}) / (S_i S_j) dW_ij/dx_i^b,
@@ -132,7 +133,7 @@ def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, vi
             r2 = dx * dx + dy * dy
             r = math.sqrt(r2)
             hij = 0.5 * (hi + h[j])
-            fac = dw_m4(r, hij) / r if r > 0.0 else 0.0
+            fac = dw_kernel(kernel, r, hij) / r if r > 0.0 else 0.0
             gwx = fac * dx
             gwy = fac * dy
             mj = m[j]
@@ -166,16 +167,16 @@ def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, vi
 
 
 @njit(parallel=True, cache=True)
-def density_sum(x, y, m, h, start, nbr):
-    """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij)."""
+def density_sum(x, y, m, h, start, nbr, kernel=0):
+    """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (kernel: 0 M4, 1 C4)."""
     n = x.size
     sigma = np.empty(n)
     for i in prange(n):
-        s = m[i] * w_m4(0.0, h[i])
+        s = m[i] * w_kernel(kernel, 0.0, h[i])
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             dx = x[i] - x[j]
             dy = y[i] - y[j]
-            s += m[j] * w_m4(math.sqrt(dx * dx + dy * dy), 0.5 * (h[i] + h[j]))
+            s += m[j] * w_kernel(kernel, math.sqrt(dx * dx + dy * dy), 0.5 * (h[i] + h[j]))
         sigma[i] = s
     return sigma

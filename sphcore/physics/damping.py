@@ -1,0 +1,89 @@
+"""Wave-damping zones at the disc edges (de Val-Borro et al. 2006, MNRAS 370, 529, sect. 3.2).
+
+Inside a ramp of width w_in next to the inner disc edge r_in and w_out next to the outer edge
+r_out,
+    R(r) = ((r_in + w_in - r) / w_in)^2     for r < r_in + w_in
+         = ((r - (r_out - w_out)) / w_out)^2 for r > r_out - w_out      (capped at 1)
+the velocity relaxes towards the initial equilibrium, v_r -> 0 and v_phi -> v_phi,0(r),
+    dv/dt = -(v - v_0) R(r) / tau,   tau = damping_time * 2 pi / Omega_K(r),
+applied after each step (each cycle of individual steps) as v_0 + (v - v_0) exp(-dt R / tau)
+(`damp_zones`). The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
+narrow radial bins (`target_table`), kept in the restart files. Linear momentum is not conserved
+inside the zones (they are where the disc meets the outside world, as in a grid code's damping
+boundary).
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time):
+    """Wave-damping zones (module docstring), in place on vx, vy. tab_r, tab_v: the target
+    v_phi,0(r) as a table (increasing tab_r; linear interpolation, beyond its ends the end value
+    scaled as Kepler, v ~ r^-1/2: a constant would be super-Keplerian outside and fling particles out).
+    Star at (x0, y0). w_in or w_out = 0 switches that zone off. Returns the number of particles
+    inside a zone."""
+    n = x.size
+    count = 0
+    for i in prange(n):
+        dx = x[i] - x0
+        dy = y[i] - y0
+        r = math.sqrt(dx * dx + dy * dy)
+        ramp = 0.0
+        if w_in > 0.0 and r < r_in + w_in:
+            u = (r_in + w_in - r) / w_in
+            ramp = u * u
+        if w_out > 0.0 and r > r_out - w_out:
+            u = (r - (r_out - w_out)) / w_out
+            ramp = u * u
+        if ramp <= 0.0:
+            continue
+        count += 1
+        ramp = min(ramp, 1.0)
+        omega = math.sqrt(m_star / (r * r * r))
+        tau = damping_time * 2.0 * math.pi / omega
+        f = math.exp(-dt * ramp / tau)
+        vr = (vx[i] * dx + vy[i] * dy) / r
+        vp = (dx * vy[i] - dy * vx[i]) / r
+        if r < tab_r[0]:     # beyond the table: its end value, scaled as Kepler
+            vp0 = tab_v[0] * math.sqrt(tab_r[0] / r)
+        elif r > tab_r[-1]:
+            vp0 = tab_v[-1] * math.sqrt(tab_r[-1] / r)
+        else:
+            vp0 = np.interp(r, tab_r, tab_v)
+        vr = vr * f
+        vp = vp0 + (vp - vp0) * f
+        vx[i] = (vr * dx - vp * dy) / r
+        vy[i] = (vr * dy + vp * dx) / r
+    return count
+
+
+def radial_table(r, v, m, r_lo, r_hi, n_bins):
+    """Mass-weighted mean of v in n_bins equal radial bins on [r_lo, r_hi]: (bin centres, means),
+    empty bins dropped."""
+    edges = np.linspace(r_lo, r_hi, n_bins + 1)
+    k = np.clip(np.searchsorted(edges, r, side="right") - 1, 0, n_bins - 1)
+    mass = np.bincount(k, weights=m, minlength=n_bins)
+    mv = np.bincount(k, weights=m * v, minlength=n_bins)
+    mr = np.bincount(k, weights=m * r, minlength=n_bins)
+    ok = mass > 0
+    return mr[ok] / mass[ok], mv[ok] / mass[ok]
+
+
+def target_table(gas, bodies, damping):
+    """The zones' target v_phi,0(r): the mass-weighted mean v_phi of the particles in radial bins
+    of a quarter of the median h over the disc (r_in, r_out)."""
+    dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
+    r = np.hypot(dx, dy)
+    vphi = (dx * gas.vy - dy * gas.vx) / r
+    n_bins = max(20, int((damping.r_out - damping.r_in) / (0.25 * float(np.median(gas.h)))))
+    return radial_table(r, vphi, gas.m, damping.r_in, damping.r_out, n_bins)
+
+
+def apply(gas, bodies, m_star, damping, table, dt):
+    """The damping zones over dt, in place on gas.vx, gas.vy; returns the number of particles in a zone."""
+    tab_r, tab_v = table
+    return damp_zones(gas.x, gas.y, gas.vx, gas.vy, float(bodies.x[0]), float(bodies.y[0]), m_star,
+                      damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time)

@@ -1,0 +1,187 @@
+"""The terms for a quiet disc (sph/kernels.py Wendland C4, sph/passes.rav_pair /
+corrected_gradient, the pairwise shear form, physics/damping.py): each checked against its formula.
+
+Why: the Wendland C4 leaf passes must evaluate the same sums as the list-based reference
+(`sph/reference.py` with kernel=1), the corrected gradient must be exact for a linear velocity field,
+and the reconstructed-jump viscosity must vanish for a linear (smooth) flow while damping a
+particle-scale one, conserving momentum and angular momentum pairwise.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from sphcore.physics import damping
+from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
+from sphcore.sph import kernels, leafpass, passes, reference
+from sphcore.sph.neighbours import morton_order, neighbour_list
+
+OFF = ViscositySwitches(shear=False, bulk=False, bulk_f=0.5, xsph=False, xsph_x=0.0, mg=False, mg_alpha=0.0,
+                        mg_beta=0.0, pairwise=False, rav=False, rav_alpha=1.0, rav_beta=2.0, rav_limiter=1,
+                        rav_eta_crit=0.0)
+REFERENCE = OFF._replace(shear=True, bulk=True, mg=True, mg_alpha=0.3, mg_beta=1.0)
+
+
+def test_wendland_c4_normalised_and_derivative():
+    h = 0.7
+    total, _ = quad(lambda r: kernels.w_wc4(r, h) * 2 * math.pi * r, 0, 2 * h)
+    assert abs(total - 1.0) < 1e-12
+    for r in (0.05, 0.3, 0.9, 1.3):
+        eps = 1e-6
+        fd = (kernels.w_wc4(r + eps, h) - kernels.w_wc4(r - eps, h)) / (2 * eps)
+        assert abs(kernels.dw_wc4(r, h) - fd) < 1e-7 * kernels.w_wc4(0.0, h) / h
+        q = r / h
+        assert abs(kernels.SIGMA_WC4 / h ** 2 * kernels.w_c4_shape(q) - kernels.w_wc4(r, h)) < 1e-14
+        assert abs(kernels.SIGMA_WC4 / h ** 3 * kernels.dw_c4_shape(q) - kernels.dw_wc4(r, h)) < 1e-13
+    assert kernels.w_c4_shape(2.0) == 0.0 and kernels.dw_c4_shape(2.5) == 0.0
+    # standard deviations per dimension (kernels docstring): 31/98 and 7/33 h^2
+    assert abs(kernels.sigma_per_h("m4") ** 2 - 31 / 98) < 1e-10
+    assert abs(kernels.sigma_per_h("wendland_c4") ** 2 - 7 / 33) < 1e-10
+
+
+def _particles(n=3000, seed=3):
+    rng = np.random.default_rng(seed)
+    r = np.sqrt(rng.uniform(0.3, 1.0, n))
+    phi = rng.uniform(0, 2 * np.pi, n)
+    x, y = r * np.cos(phi), r * np.sin(phi)
+    order = morton_order(x, y)
+    x, y = x[order], y[order]
+    m = np.full(n, 1.0 / n)
+    h = 0.03 * (1 + 0.8 * rng.random(n)) * r ** 0.5
+    vx = -y / r[order] ** 1.5 + 0.01 * rng.standard_normal(n)
+    vy = x / r[order] ** 1.5 + 0.01 * rng.standard_normal(n)
+    return x, y, vx, vy, m, h
+
+
+def test_wendland_leaf_passes_match_list_passes():
+    x, y, vx, vy, m, h = _particles()
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sig = passes.leaf_density(x, y, m, h, *nb, wendland=True)
+    ds, div, vgrad, xsph, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, *nb, True, True, wendland=True)
+    tau = shear_tensor(vgrad, 1e-5, sig)
+    cs = 0.05 / np.sqrt(np.hypot(x, y))
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, cs * cs * sig, div, tau, cs, *nb, REFERENCE,
+                                  wendland=True)
+    start, nbr = neighbour_list(x, y, h)
+    sig2 = reference.density_sum(x, y, m, h, start, nbr, 1)
+    _, ds2, div2, vgrad2, xsph2, _ = reference.gradient_pass(x, y, vx, vy, m, sig2, h, start, nbr, True, True, 1)
+    tau2 = shear_tensor(vgrad2, 1e-5, sig2)
+    ax2, ay2, _ = reference.force_pass(x, y, vx, vy, m, sig2, h, cs * cs * sig2, div2, tau2, cs, start, nbr,
+                                       REFERENCE, 1)
+    for a, b in ((sig, sig2), (ds, ds2), (div, div2), (vgrad, vgrad2), (xsph, xsph2), (ax, ax2), (ay, ay2)):
+        assert np.max(np.abs(a - b)) <= 1e-11 * np.max(np.abs(b))
+    # and it differs from M4 (the switch does something)
+    assert np.max(np.abs(sig - passes.leaf_density(x, y, m, h, *nb))) > 1e-3 * np.max(sig)
+
+
+def _lattice(n_side=40, jitter=0.0, seed=1):
+    rng = np.random.default_rng(seed)
+    g = (np.arange(n_side) + 0.5) / n_side
+    x, y = np.meshgrid(g, g)
+    x, y = x.ravel() + jitter / n_side * rng.standard_normal(n_side ** 2), y.ravel() + jitter / n_side * rng.standard_normal(n_side ** 2)
+    order = morton_order(x, y)
+    x, y = x[order], y[order]
+    m = np.full(x.size, 1.0 / x.size)
+    h = np.full(x.size, 2.8 / n_side)
+    return x, y, m, h
+
+
+def _rav_accel(x, y, vx, vy, m, h, limiter=1):
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sig = passes.leaf_density(x, y, m, h, *nb)
+    cmat = np.zeros((x.size, 3))
+    _, div, vgrad, _, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, *nb, True, False, cmat=cmat)
+    gradv = passes.corrected_gradient(vgrad, cmat)
+    cs = np.full(x.size, 1.0)
+    zero = np.zeros(x.size)
+    tau = np.zeros((1, 3))
+    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sig, h, zero, div, tau, cs, *nb,
+                                     OFF._replace(rav=True, rav_limiter=limiter), gradv=gradv)
+    return ax, ay, gradv, sig
+
+
+@pytest.mark.parametrize("limiter", [0, 1, 2])
+def test_rav_zero_for_linear_flow_and_exact_gradient(limiter):
+    x, y, m, h = _lattice(jitter=0.2)
+    assert limiter in (0, 1, 2)
+    A = np.array([[0.3, -1.1], [0.7, -0.2]])
+    vx, vy = A[0, 0] * x + A[0, 1] * y, A[1, 0] * x + A[1, 1] * y
+    ax, ay, gradv, _ = _rav_accel(x, y, vx, vy, m, h, limiter)
+    inner = (x > 0.15) & (x < 0.85) & (y > 0.15) & (y < 0.85)   # full neighbourhoods
+    assert np.max(np.abs(gradv[:, inner].T - A.ravel())) < 1e-10
+    assert np.max(np.hypot(ax, ay)[inner]) < 1e-8
+    # the standard MG viscosity is not zero for the same flow (it sees the shear)
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sig = passes.leaf_density(x, y, m, h, *nb)
+    z = np.zeros(x.size)
+    axm, aym, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), *nb,
+                                    OFF._replace(mg=True, mg_alpha=1.0, mg_beta=2.0))
+    assert np.max(np.hypot(axm, aym)[inner]) > 1e-2
+
+
+def test_rav_damps_noise_and_conserves():
+    x, y, m, h = _lattice(jitter=0.1)
+    rng = np.random.default_rng(5)
+    vx, vy = 0.5 * y + 0.05 * rng.standard_normal(x.size), 0.05 * rng.standard_normal(x.size)
+    ax, ay, _, _ = _rav_accel(x, y, vx, vy, m, h)
+    # dissipative: the kinetic energy of the noise decreases, momentum and angular momentum kept
+    assert np.sum(m * (vx * ax + vy * ay)) < 0.0
+    scale = np.sum(m * np.hypot(ax, ay))
+    assert abs(np.sum(m * ax)) < 1e-12 * scale and abs(np.sum(m * ay)) < 1e-12 * scale
+    assert abs(np.sum(m * (x * ay - y * ax))) < 1e-12 * scale
+
+
+def test_damping_zones_relax_to_target():
+    r = np.array([1.05, 3.0, 9.95])
+    x, y = r.copy(), np.zeros(3)
+    vx = np.array([0.3, 0.3, 0.3])          # v_r
+    vy = np.array([2.0, 2.0, 2.0])          # v_phi
+    tab_r, tab_v = np.array([1.0, 10.0]), np.array([1.0, 1.0])
+    n = damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 0.2, 10.0, 1.0, tab_r, tab_v, 1e3, 0.1)
+    assert n == 2
+    assert abs(vx[0]) < 1e-12 and abs(vy[0] - 1.0) < 1e-12 and abs(vx[2]) < 1e-12
+    assert abs(vy[2] - 1.0) < 1e-12
+    assert vx[1] == 0.3 and vy[1] == 2.0
+
+
+def test_pairwise_viscosity_is_nu_laplacian():
+    """dv/dt = nu lap v for v_x = a y^2 (lap v_x = 2 a), and central: momentum, L conserved."""
+    x, y, m, h = _lattice(n_side=60)
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sig = passes.leaf_density(x, y, m, h, *nb)
+    a, nu = 0.7, 1e-3
+    vx, vy = a * (y - 0.5) ** 2, np.zeros(x.size)
+    z = np.zeros(x.size)
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), *nb,
+                                  OFF._replace(pairwise=True), pair_nu=nu)
+    inner = (x > 0.2) & (x < 0.8) & (y > 0.2) & (y < 0.8)
+    assert abs(np.median(ax[inner]) / (2 * a * nu) - 1.0) < 0.03
+    assert np.max(np.abs(ay[inner])) < 0.03 * 2 * a * nu
+    scale = np.sum(m * np.hypot(ax, ay))
+    assert abs(np.sum(m * ax)) < 1e-12 * scale and abs(np.sum(m * (x * ay - y * ax))) < 1e-12 * scale
+
+
+@pytest.mark.parametrize("individual", [False, True])
+def test_quiet_scheme_restarts_exactly(individual):
+    """A run with every new switch on (Wendland C4, the reconstructed-jump viscosity, damping
+    zones, equilibrium start) continued from its restart dataset equals the uninterrupted run bit
+    for bit (the damping target is stored in the restart file)."""
+    from sphcore.config import validate
+    from sphcore.simulation import Simulation
+    user = {"name": "quiet", "disc": {"n_particles": 1200, "r_in": 2.0, "r_out": 9.0, "mass": 0.01,
+                                      "damping_in": 0.3, "damping_out": 1.0, "equilibrium_start": "binned"},
+            "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}], "viscosity": {"rav": True},
+            "sph": {"n_neighbours": 50, "kernel": "wendland_c4"}, "integrator": {"individual": individual},
+            "output": {"progress_every": 1e9}}
+    a = Simulation.from_config(validate(user), log=lambda m: None)
+    for _ in range(2):
+        a.step()
+    b = Simulation.from_dataset(a.to_dataset(), log=lambda m: None)   # before a moves on (the dataset shares a's arrays)
+    for _ in range(3):
+        a.step()
+        b.step()
+    assert a.t == b.t and a.gas.n == b.gas.n
+    for key, value in a.gas.arrays():
+        assert np.array_equal(value, getattr(b.gas, key)), key
+    assert np.array_equal(a.damping_table[1], b.damping_table[1])
