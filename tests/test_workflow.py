@@ -1,6 +1,8 @@
 """The Snakemake workflow: dry runs of every profile, the config schema's refusals, resuming a
 killed run (SIGTERM and SIGKILL) and a smoke run of the `tiny` profile that draws every figure,
-the summary and the report. Each test works in a temporary copy of the workflow."""
+the summary (with the verdicts), the animations and the report. Each test works in a temporary
+copy of the workflow."""
+import csv
 import os
 import re
 import shutil
@@ -15,11 +17,13 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
+from PIL import Image
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 PROFILES = ["tiny", "quick", "figures", "paper"]
 FIGS = [f"fig{i}" for i in range(1, 10)] + [f"figA{i}" for i in range(1, 6)]
+ANIMS = ["animate_gap", "animate_two_planets"]
 
 pytestmark = pytest.mark.skipif(not Path(SNAKEMAKE).exists(), reason="snakemake not installed in the venv")
 
@@ -56,7 +60,7 @@ def test_dry_run_every_profile(wf, profile):
     res = _smk(wf, "-n", "--config", f"profile={profile}")
     assert res.returncode == 0, res.stdout + res.stderr
     out = res.stdout + res.stderr
-    for rule in ["warm_numba", "gap", "ring", "relax", "release", "collect", "summary"] + FIGS:
+    for rule in ["warm_numba", "gap", "ring", "relax", "release", "collect", "summary"] + FIGS + ANIMS:
         assert f"rule {rule}:" in out or f"localrule {rule}:" in out, rule
     assert out.count("rule gap:") == 6          # reference + 2 nu + 2 H/r + XSPH off (shared reference)
     assert out.count("rule release:") == 3      # two migration branches from one relaxation, two planets
@@ -224,9 +228,29 @@ def test_tiny_profile_end_to_end(tmp_path):
     assert len(set(pngs.values())) == len(FIGS)     # 14 different figures (fig8 and fig9 read the same run)
     md = (wd / "results/summary.md").read_text()
     assert "Profile `tiny`" in md and "4.27" in md and "0.18; 0.1" in md
-    csv = (wd / "results/summary.csv").read_text().splitlines()
-    assert csv[0].startswith("quantity,paper,this_run,run,profile")
-    assert len(csv) > 15
+    line = re.search(r"^(\d+) of (\d+) bands pass \((\d+) n\.a\.\)$", md, re.M)
+    assert line, md[:2000]
+    with open(wd / "results/summary.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0])[:6] == ["quantity", "paper", "this_run", "run", "profile", "verdict"]
+    assert len(rows) > 15
+    assert {r["verdict"] for r in rows} <= {"pass", "fail", "n.a."}
+    bands = [r for r in rows if r["band"] != "-"]
+    assert len(bands) == int(line.group(2)) == 18
+    assert sum(r["verdict"] == "pass" for r in bands) == int(line.group(1))
+    assert sum(r["verdict"] == "n.a." for r in bands) == int(line.group(3))
+    assert all(r["note"].startswith("no band") and r["verdict"] == "n.a." for r in rows if r["band"] == "-")
+    # tiny runs end long before the paper's times: those bands are n.a. with the reason, not judged
+    depth = next(r for r in bands if r["quantity"].startswith("gap depth Sigma(5.2 AU)/Sigma_0 after 100 orbits,"))
+    assert depth["verdict"] == "n.a." and re.fullmatch(r"run ends at 1(\.\d+)? orbits, band at 100 orbits",
+                                                        depth["this_run"]), depth
+    # the animations: GIFs of more than one frame, in the report
+    for name, runs in (("gap", ["gap_nu1_h0.05"]), ("two_planets", ["two_planets_relax", "two_planets_free"])):
+        gif = wd / f"results/animations/{name}.gif"
+        with Image.open(gif) as im:
+            assert im.format == "GIF" and im.n_frames > 1, name
+        log = (wd / f"results/logs/animations/{name}.log").read_text()
+        assert f"frames from {', '.join(runs)}" in log and "left out" not in log, log
     # the collected files: physical units and provenance
     ds = xr.open_dataset(wd / "results/collected/migration_growing.nc")
     for var, unit in (("sigma", "g cm-2"), ("a", "AU"), ("mass", "Mjup"), ("accretion_rate", "Mjup/yr"),
@@ -236,7 +260,10 @@ def test_tiny_profile_end_to_end(tmp_path):
     assert ds.attrs["time_offset_yr"] > 0           # released from the relaxation's final state
     ref = xr.open_dataset(wd / "results/collected/gap_nu1_h0.05.nc")
     nu2 = xr.open_dataset(wd / "results/collected/gap_nu2_h0.05.nc")
-    assert ref.sizes["time_map"] == 2 and nu2.sizes["time_map"] == 0   # maps only where a figure needs them
+    # maps only where a figure or an animation needs them: the animation's frames (0, 0.25, ..., 1 orbit,
+    # with Figs. 1 and A.4 at 0.5 and Fig. 4 at 1) in the reference run, none in the nu sweep
+    assert ref.sizes["time_map"] == 5 and nu2.sizes["time_map"] == 0
+    np.testing.assert_allclose(ref["time_map_orbits"].values, [0, 0.25, 0.5, 0.75, 1.0], atol=0.05)
     # nothing left to do; the report gathers the figures
     res = _smk(wd, "-n", "--config", "profile=tiny")
     assert "Nothing to be done" in res.stdout + res.stderr

@@ -4,6 +4,9 @@
 # ring lattice alias otherwise).
 # Deviations: 4000-12000 particles, 60 neighbours, inner boundary at 2 AU, 200 steps per orbit
 # of a free planet.
+# output.map_times of the gap and two-planet groups: the frames of the animations (rules animate_*,
+# workflow/rules/figures.smk), taken by the animated runs only (gap_nu1_h0.05, two_planets_relax,
+# two_planets_free); the other runs write only the maps their figures need (Figs. 1, 4, A.4).
 description: "figures: paper times, 5000-16000 particles, r_in 2 AU (one night on 2 cores)"
 threads: 1
 groups:
@@ -14,7 +17,9 @@ groups:
     set:
       disc: {n_particles: 16000, r_in: 2.0}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256}
+      output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256,
+               map_times: [0, 4, 8, 12, 16, 20, 24, 28, 32, 36, 40, 44, 48, 52, 56, 60, 64, 68, 72,
+                           76, 80, 84, 88, 92, 96, 100]}
   migration_relax:
     until: 100.0
     set:
@@ -32,12 +37,17 @@ groups:
     set:
       disc: {n_particles: 6000, r_in: 2.0}
       sph: {n_neighbours: 60}
-      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 1.0, profile_bins: 35, map_pixels: 16}
+      output: {checkpoint_every: 10.0, record_every: 0.5, profile_every: 1.0, profile_bins: 35, map_pixels: 200,
+               map_times: [0, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110, 120, 130, 140, 150, 160,
+                           170, 180, 190, 200]}
   two_planets:
     until: 30000.0
     set:
       integrator: {body_steps_per_orbit: 200}
-      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 35, map_pixels: 16}
+      output: {checkpoint_every: 1000.0, record_every: 20.0, profile_every: 1000.0, profile_bins: 35, map_pixels: 200,
+               map_times: [1000, 2000, 3000, 4000, 5000, 6000, 7000, 8000, 9000, 10000, 11000,
+                           12000, 13000, 14000, 15000, 16000, 17000, 18000, 19000, 20000, 21000,
+                           22000, 23000, 24000, 25000, 26000, 27000, 28000, 29000, 30000]}
   ring:
     until: 6.0e+5
     profile_times: [0.0, 3.0e+5, 6.0e+5]

@@ -63,12 +63,31 @@ for name, d in RUNS.items():
         raise ValueError(f"params/runs.yaml: runs.{name}.init_from: unknown run {d['init_from']!r}")
 
 
-def map_times(name):
-    """Map times a run's figures need (only those: profile-only runs write no maps)."""
-    g = GROUPS["gap"]
-    if RUNS[name]["group"] != "gap":
+# The animations (animate_<name> in workflow/rules/figures.smk): name -> the runs whose maps
+# are its frames, in order. Their frames are the `set.output.map_times` of the run's group in the profile; those are
+# taken by these runs only (the other runs of a group write only the maps a figure needs).
+ANIM_RUNS = {
+    "gap": [REF_RUN],
+    "two_planets": ["two_planets_relax", "two_planets_free"],
+}
+ANIM_TITLES = {"gap": "reference gap run", "two_planets": "two planets"}
+ANIMATED = {r for runs in ANIM_RUNS.values() for r in runs}
+
+
+def frame_times(name):
+    """The profile's output.map_times of the run's group, for an animated run; [] otherwise."""
+    if name not in ANIMATED:
         return []
-    times = set()
+    return [float(t) for t in GROUPS[RUNS[name]["group"]]["set"].get("output", {}).get("map_times", [])]
+
+
+def map_times(name):
+    """The map times of a run, those its figures need and, for an animated run, the frames of its
+    animation (only those: profile-only runs write no maps)."""
+    g = GROUPS["gap"]
+    times = set(frame_times(name))
+    if RUNS[name]["group"] != "gap":
+        return sorted(times)
     if name == REF_RUN:
         times.add(g["map_time"])  # Fig. 1, Fig. A.4 (XSPH on)
     if name == NOXSPH_RUN:
@@ -170,7 +189,19 @@ FIG_SPECS = {
     "figA4": ([REF_RUN, NOXSPH_RUN], {"time": _G["gap"]["map_time"]}),
     "figA5": (["ring_mg"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "initial"}),
 }
+# The figures that the target all builds: the PNGs and the animations (GIFs, animate_<name> in
+# figures.smk).
 FIGURES = [f"results/figures/{name}.png" for name in FIG_SPECS]
+
+
+def anim_runs(name):
+    """The runs of an animation that store maps (a run without map times is left out; the script
+    stops with a message if none has any)."""
+    return [r for r in ANIM_RUNS[name] if map_times(r)] or ANIM_RUNS[name][:1]
+
+
+ANIMATIONS = [f"results/animations/{name}.gif" for name in ANIM_RUNS]
+FIGURES += ANIMATIONS
 
 
 def figure_inputs(name):

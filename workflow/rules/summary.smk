@@ -1,4 +1,5 @@
-# The headline numbers of Schäfer et al. (2004) beside this workflow's values.
+# The headline numbers of Schäfer et al. (2004) beside this workflow's values, each band of issue 13
+# with a verdict (pass / fail / n.a.; workflow/scripts/verdicts.py).
 
 SUMMARY_RUNS = dict.fromkeys(
     [REF_RUN]
@@ -10,7 +11,7 @@ SUMMARY_RUNS = dict.fromkeys(
 
 
 rule summary:
-    """results/summary.md and .csv: paper value, this run's value, the profile."""
+    """results/summary.md and .csv: paper value, this run's value, the verdict against the band, the profile."""
     input:
         [collected(r) for r in SUMMARY_RUNS],
     output:
