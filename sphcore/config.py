@@ -78,6 +78,8 @@ DEFAULTS = {
         "h_max": (1.0, float, "cap on the smoothing length [AU] (isolated particles)"),
         "kernel": (("m4", "wendland_c4"), str, "SPH kernel, support 2h: cubic B-spline (the paper's) or Wendland C4 "
                                                "(C4 at 1.49 N_nb has M4's resolution at N_nb)"),
+        "gradient": (("standard", "iad0"), str, "pressure gradient: the standard kernel gradient (the paper's) or the "
+                                                "conservative integral approach IAD0 (Garcia-Senz et al. 2012)"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {

@@ -29,7 +29,7 @@ from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
 from .pointwise import smoothing_length, zero_unless
 from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
-from .sph.passes import corrected_gradient, leaf_density, leaf_force, leaf_gradient
+from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
 from .integrators.timestep import needed_rows_box
 from .state import Derivs
@@ -62,12 +62,13 @@ def gradient_buffers(ws, dsigma, want_gradient, want_xsph):
             ws.array("xsph", n if want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32), ws.array("vol", n))
 
 
-def force_options(params, gradv):
+def force_options(params, gradv, tinv):
     """The keyword arguments of `leaf_force` beyond the switch record: the kernel (compile-time:
     None is M4), the linearly exact velocity gradient for the reconstructed-jump viscosity, the
-    nu of the pairwise shear form (None: off)."""
+    nu of the pairwise shear form, the inverse moment matrices of the IAD0 pressure gradient
+    (None: off)."""
     return {"wendland": True if params.wendland else None, "gradv": gradv if params.visc.rav else None,
-            "pair_nu": params.nu if params.visc.pairwise else None}
+            "pair_nu": params.nu if params.visc.pairwise else None, "tinv": tinv if params.iad else None}
 
 
 def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
@@ -112,13 +113,16 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     gas.h = h
     nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
     want_gradient = needs_velocity_gradient(visc)
-    cmat = None
+    cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
         cmat = ws.array("cmat", n, (3,))
         cmat[:] = 0.0
+    if params.iad:   # the moment matrix of the integral approach; rows not evaluated: 0
+        tmat = ws.array("tmat", n, (3,))
+        tmat[:] = 0.0
     dsigma, div, vgrad, xsph, n_nb = timer(
         "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, *nb, want_gradient, visc.xsph, need,
-        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph), wendland=wendland, cmat=cmat)
+        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph), wendland=wendland, cmat=cmat, tmat=tmat)
     if not full:   # rows outside the support still enter the branch-free force sums (times 0)
         zero_unless(need, div)
     cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
@@ -129,9 +133,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         tau = ws.array("tau", 1, (3,))
         tau[:] = 0.0
     gradv = corrected_gradient(vgrad, cmat, ws.array("gradv", 4 * n).reshape(4, n)) if visc.rav else None
+    tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
     ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb, visc,
                          rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
-                                    ws.array("force_scratch", 5 * n).reshape(5, n)), **force_options(params, gradv))
+                                    ws.array("force_scratch", 5 * n).reshape(5, n)), **force_options(params, gradv, tinv))
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
     timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)
@@ -143,5 +148,5 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
             np.copyto(getattr(gas, key), new, where=active)
     body_accelerations(bodies, params.feels_gas, params.delta, x, y, m, roche)
     return Derivs(vx=vx, vy=vy, sigma=sigma, cs=cs, pressure=pressure, div=div, tau=tau, vsig=vsig, n_nb=n_nb,
-                  nb=nb, eps2=eps2, roche=roche, xsph=xsph, gradv=gradv,
+                  nb=nb, eps2=eps2, roche=roche, xsph=xsph, gradv=gradv, tinv=tinv,
                   rows=n if full else int(np.count_nonzero(need)))

@@ -108,7 +108,7 @@ def term_report(sim, i):
     nb = leaf_neighbours(x, y, h, leaf_candidates(x, y, h))
     none = np.zeros_like(d.pressure)
 
-    options = force_options(sim.params, d.gradv)
+    options = force_options(sim.params, d.gradv, d.tinv)
 
     def alone(pressure, switches):
         ax, ay, _ = leaf_force(x, y, d.vx, d.vy, m, d.sigma, h, pressure, d.div, d.tau, d.cs, *nb, switches,

@@ -75,6 +75,7 @@ class RunParams:
     nu: float                # kinematic shear viscosity [code]
     summation: bool          # summation density (else the continuity equation)
     wendland: bool           # the Wendland C4 kernel (else M4)
+    iad: bool                # the IAD0 pressure gradient (else the kernel gradient)
     n_neighbours: float
     h_max: float
     gas_softening: float     # planet potential softening felt by gas [Roche radii]
@@ -130,6 +131,7 @@ class RunParams:
                               time=d["damping_time"])
         return cls(setup=c["setup"], m_star=c["star_mass"], h_over_r=c["eos"]["h_over_r"], visc=switches, nu=nu,
                    summation=c["sph"]["density"] == "summation", wendland=c["sph"]["kernel"] == "wendland_c4",
+                   iad=c["sph"]["gradient"] == "iad0",
                    n_neighbours=float(c["sph"]["n_neighbours"]),
                    h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,

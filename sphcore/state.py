@@ -150,7 +150,7 @@ class Derivs:
     are workspace buffers, valid until the next evaluation."""
     PER_PARTICLE = ("cs", "div", "vsig", "n_nb")   # kept aligned with the particles on removal
     __slots__ = ("vx", "vy", "sigma", "cs", "pressure", "div", "tau", "vsig", "n_nb", "nb", "eps2", "roche",
-                 "xsph", "gradv", "rows")
+                 "xsph", "gradv", "tinv", "rows")
 
     def __init__(self, **values):
         for name in self.__slots__:

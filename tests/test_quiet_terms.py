@@ -185,3 +185,34 @@ def test_quiet_scheme_restarts_exactly(individual):
     for key, value in a.gas.arrays():
         assert np.array_equal(value, getattr(b.gas, key)), key
     assert np.array_equal(a.damping_table[1], b.damping_table[1])
+
+
+def _iad_accel(x, y, m, h, pressure, iad):
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sig = passes.leaf_density(x, y, m, h, *nb)
+    tmat = np.zeros((x.size, 3))
+    z = np.zeros(x.size)
+    _, div, _, _, _ = passes.leaf_gradient(x, y, z, z, m, sig, h, *nb, False, False, tmat=tmat)
+    p = pressure(x, y) * np.ones(x.size)
+    tinv = passes.inverse_moments(tmat) if iad else None
+    ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, p, div, np.zeros((1, 3)), np.ones(x.size), *nb, OFF,
+                                  tinv=tinv)
+    return ax, ay, sig
+
+
+def test_iad0_pressure_force_conserves_momentum_and_is_a_gradient():
+    """The IAD0 pressure force on a lattice (Sigma ~ 1): antisymmetric pair forces (the total is
+    round-off), and a linear pressure p = 1 + 0.5 x gives -grad p / Sigma: on the perfect lattice
+    to 1e-3 (measured 1.0000; the kernel gradient gives 0.9986), with 10 % jitter in the median to
+    6 % (measured 0.952; kernel gradient 0.977). Measured too, and the reason it is not the
+    default: on the jittered lattice its zeroth-order error (the force of a uniform pressure,
+    exactly 0 in the continuum) is larger than the kernel gradient's (rms 0.91 against 0.63 at
+    10 % jitter; 0.45 against 0.31 at 5 %)."""
+    for jitter, tol in ((0.0, 1e-3), (0.1, 0.06)):
+        x, y, m, h = _lattice(n_side=50, jitter=jitter)
+        inner = (x > 0.2) & (x < 0.8) & (y > 0.2) & (y < 0.8)
+        ax, ay, sig = _iad_accel(x, y, m, h, lambda x, y: 1.0 + 0.5 * x, True)
+        scale = np.sum(m * np.hypot(ax, ay))
+        assert abs(np.sum(m * ax)) < 1e-12 * scale and abs(np.sum(m * ay)) < 1e-12 * scale
+        rel = ax[inner] * sig[inner] / -0.5
+        assert abs(np.median(rel) - 1.0) < tol, (jitter, np.median(rel))

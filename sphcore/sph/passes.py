@@ -109,6 +109,32 @@ def corrected_gradient(vgrad, cmat, out=None):
     return g
 
 
+@njit(parallel=True, cache=True)
+def inverse_moments(tmat, out=None):
+    """T_i^{-1} of the integral approach (`leaf_gradient(tmat=)`), (3, n): rows xx, xy, yy
+    (symmetric), contiguous per component for the vectorised loads of `leaf_force`. Where
+    det T is below 1e-3 of (tr T)^2 / 4 (neighbours on a line) the isotropic 2 / tr T is
+    used. Rows with T = 0 (not evaluated) get 0. Into out (3, n) if given."""
+    n = tmat.shape[0]
+    t = np.empty((3, n)) if out is None else out
+    for i in prange(n):
+        txx = tmat[i, 0]
+        txy = tmat[i, 1]
+        tyy = tmat[i, 2]
+        det = txx * tyy - txy * txy
+        tr = txx + tyy
+        if det > 0.25e-3 * tr * tr:
+            t[0, i] = tyy / det
+            t[1, i] = -txy / det
+            t[2, i] = txx / det
+        else:
+            iso = 2.0 / tr if tr > 0.0 else 0.0
+            t[0, i] = iso
+            t[1, i] = 0.0
+            t[2, i] = iso
+    return t
+
+
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendland=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
@@ -167,7 +193,7 @@ def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendla
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None,
-                  out=None, wendland=None, cmat=None):
+                  out=None, wendland=None, cmat=None, tmat=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     The quantities of `reference.gradient_pass` (without its density sum): dsigma, div,
@@ -181,6 +207,11 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
         C_i^{ab} = sum_j V_j (r_j - r_i)^a dW_ij/dx_i^b,  V_j = m_j / Sigma_j,
     which is symmetric (grad W is along r_ij): stored as xx, xy, yy. With it
     (grad v)_i = vgrad_i C_i^{-1} is exact for a linear velocity field.
+
+    tmat (n, 3), if given: the matrix of the integral approach to gradients (Garcia-Senz,
+    Cabezon & Escartin 2012, A&A 538, A9, eq. 8; `inverse_moments`),
+        T_i^{ab} = sum_j V_j (r_j - r_i)^a (r_j - r_i)^b W_ij,
+    stored as xx, xy, yy (the IAD0 pressure force of `leaf_force`).
     """
     n = x.size
     n_leaf = cstart.size - 1
@@ -220,6 +251,9 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
             kxx = 0.0
             kxy = 0.0
             kyy = 0.0
+            txx = 0.0
+            txy = 0.0
+            tyy = 0.0
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
@@ -279,6 +313,14 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                             wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
                         cx += wx * dvx
                         cy += wx * dvy
+                    if tmat is not None:
+                        if wendland is None:
+                            wv = vol[j] * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                        else:
+                            wv = vol[j] * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
+                        txx += wv * dx * dx
+                        txy += wv * dx * dy
+                        tyy += wv * dy * dy
                 run0 = other * LEAF
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
             dsigma[i] = drate
@@ -296,12 +338,16 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
             if want_xsph:
                 xsph[i, 0] = cx
                 xsph[i, 1] = cy
+            if tmat is not None:
+                tmat[i, 0] = txx
+                tmat[i, 1] = txy
+                tmat[i, 2] = tyy
     return dsigma, div, vgrad, xsph, n_nb
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None,
-               wendland=None, gradv=None, pair_nu=None):
+               wendland=None, gradv=None, pair_nu=None, tinv=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
     visc: the `physics.viscosity.ViscositySwitches` record. out = (ax, ay, vsig, scratch): the
@@ -320,7 +366,15 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
         dv_i/dt = sum_j m_j 8 nu / Sigma_ij (v_ij . r_ij) / (r_ij^2 + 0.01 h_ij^2) grad_i W_ij,
     Sigma_ij = (Sigma_i + Sigma_j)/2; 2 (d + 2) = 8 in 2D makes its continuum shear viscosity
     nu (the MG alpha term with alpha c h -> 8 nu); it conserves angular momentum pairwise and
-    acts on every pair separation, so it sees particle-scale modes."""
+    acts on every pair separation, so it sees particle-scale modes.
+
+    tinv (3, n), if given: the pressure force in the conservative integral approach IAD0
+    (Garcia-Senz, Cabezon & Escartin 2012, A&A 538, A9, eqs. 11-13) in place of grad W:
+        dv_i/dt = sum_j m_j W_ij (p_i/Sigma_i^2 T_i^{-1} + p_j/Sigma_j^2 T_j^{-1}) (r_i - r_j),
+    T_i^{-1} from `inverse_moments`; antisymmetric in i, j (linear momentum to round-off), not
+    central (angular momentum to the accuracy of the gradient). For an isotropic neighbourhood
+    T^{-1} = I / sigma_W^2 and it is the standard force; in a disordered one its error for a
+    constant pressure is far smaller. The viscous terms keep grad W."""
     want_shear = visc.shear
     want_bulk = visc.bulk
     bulk_f = visc.bulk_f
@@ -381,6 +435,13 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                 gi01 = gradv[1, i]
                 gi10 = gradv[2, i]
                 gi11 = gradv[3, i]
+            tix = 0.0
+            tixy = 0.0
+            tiy = 0.0
+            if tinv is not None:
+                tix = tinv[0, i]
+                tixy = tinv[1, i]
+                tiy = tinv[2, i]
             axi = 0.0
             ayi = 0.0
             vmax = 0.0
@@ -470,7 +531,17 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
                     else:
                         g = m[j] * SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * d * rr)
-                    coef = -(pi_s2 + ps2[j])
+                    if tinv is None:
+                        coef = -(pi_s2 + ps2[j])
+                    else:   # IAD0 pressure: m_j W_ij (p_i/S_i^2 T_i^-1 + p_j/S_j^2 T_j^-1) r_ij
+                        coef = 0.0
+                        if wendland is None:
+                            w_ij = m[j] * SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
+                        else:
+                            w_ij = m[j] * SIGMA_WC4 * inv * inv * w_c4_shape(q)
+                        pj_s2 = ps2[j]
+                        axi += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
+                        ayi += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
                     if want_bulk:
                         # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
                         # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)

@@ -1,0 +1,273 @@
+"""Particle noise, transport and mass of a disc under a scheme: one run, one JSON line per sample.
+
+    python benchmarks/quiet_disc.py --setup annulus|disc|jupiter --n N --orbits T --name NAME \
+        [--variant '{"viscosity": {...}, "sph": {...}, "disc": {...}}'] [--every 0.5] [--out FILE]
+    python benchmarks/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] ...   (the decision table)
+
+Set-ups (H/r = 0.05, 100 M4 neighbours unless the variant changes them; one "orbit" = the
+Kepler period at 5.2 AU):
+  annulus  the probe annulus of ../shared/probes (4-6.5 AU, 2.8e-3 Msun, Sigma ~ r^-3/4, open
+           boundaries at 2 and 12 AU, pressure-corrected v_phi);
+  disc     the paper's reference disc: 1-10 AU, boundaries AT the edges (r_in = 1, r_out = 10),
+           0.01 Msun, nu = nu0 = 1e15 cm^2/s (unless the variant changes it), pressure-corrected
+           analytic v_phi (the paper starts from v_kep; the correction removes the start's
+           epicycles from the noise measurement) unless the variant sets disc.equilibrium_start;
+           planet-free;
+  jupiter  the same disc with a fixed Jupiter at 5.2 AU that does not accrete, its potential
+           softened by 0.63 Roche radii (0.6 H): the disc-mass target (0.8 / 0.7 / 0.6 of the
+           disc kept at 20 / 50 / 100 orbits).
+
+Every sample (every `--every` orbits) records:
+  rms      rms v_r / c_s of the particles in each band (annulus: 0.5 AU bands 4-6.5 AU; disc: 1 AU
+           bands 1-10 AU); rms_max the largest over the bands inside 3-8 AU (annulus: all bands);
+  alpha_R  Reynolds stress sum_i m_i dv_r,i dv_phi,i / sum_i m_i c_s,i^2 over 3-8 AU (annulus
+           4-6.5 AU), dv the deviation from the mass-weighted mean of v_r (v_phi) in 0.1 AU bins
+           (so <Sigma dv_r dv_phi> / <Sigma c_s^2> with particle mass weights);
+  nu_eff   at radii R (disc 4.0, 4.5, ..., 7.0; annulus 4.75, 5.25, 5.75 AU), in units of nu0:
+             F(R) = -T(R) + (R / dR) sum_{|r_i - R| < dR/2} m_i dv_r,i dv_phi,i,   dR = 0.2 AU,
+             T(R) = sum_{r_i < R} m_i (x_i a_y,i - y_i a_x,i)  with the hydrodynamic acceleration
+                    only (the last evaluation's a minus the star's pull, `gas_accel_from_bodies`),
+             nu_eff = F / (3 pi Sigma(R) R^2 Omega_K(R)), Sigma(R) = M(|r - R| < dR/2) / (2 pi R dR);
+           nu_torque and nu_reyn are the two parts. (The torque includes pressure, viscosity, AV;
+           XSPH moves particles but exerts no force, so its transport is not in T.)
+  mass     disc mass / initial, lost_in / lost_out (fractions);
+  p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
+  lz       total gas angular momentum, lz_lost: that carried off through the boundaries is not
+           tracked by the code, so lz is compared only while nothing is removed;
+  hH       median h / H at 5.0-5.4 AU (H = 0.05 r), hH_eff = hH * sigma_kernel / sigma_M4 (the
+           M4-equivalent resolution, kernels.sigma_per_h);
+  steps, cpu (process time since start), wall.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sphcore import units  # noqa: E402
+from sphcore.config import validate  # noqa: E402
+from sphcore.physics.gravity import gas_accel_from_bodies  # noqa: E402
+from sphcore.simulation import Simulation  # noqa: E402
+from sphcore.sph import kernels  # noqa: E402
+
+NU0_CODE = units.nu_cgs_to_code(1.0e15)
+
+
+def base_config(setup, n):
+    if setup == "annulus":
+        return {"name": "noise_annulus",
+                "disc": {"n_particles": n, "r_in": 4.0, "r_out": 6.5, "mass": 2.8e-3,
+                         "boundary_in": 2.0, "boundary_out": 12.0, "pressure_corrected": True},
+                "sph": {"n_neighbours": 100},
+                "output": {"t_ref_radius": 5.2, "checkpoint_every": 1e9, "progress_every": 1e9}}
+    cfg = {"name": "noise_disc",
+           "disc": {"n_particles": n, "r_in": 1.0, "r_out": 10.0, "mass": 0.01, "pressure_corrected": True},
+           "viscosity": {"nu": 1.0e15},
+           "sph": {"n_neighbours": 100},
+           "output": {"t_ref_radius": 5.2, "checkpoint_every": 1e9, "progress_every": 1e9}}
+    if setup == "jupiter":
+        cfg["planets"] = [{"mass": 1.0, "a": 5.2, "orbit": "fixed", "accretion": "none"}]
+        cfg["gravity"] = {"gas_softening": 0.63}
+    return cfg
+
+
+def merge(cfg, change):
+    for k, v in change.items():
+        if isinstance(v, dict):
+            cfg.setdefault(k, {}).update(v)
+        else:
+            cfg[k] = v
+    return cfg
+
+
+def measure(sim, setup, h_over_r):
+    g, b = sim.gas, sim.bodies
+    x, y = g.x - b.x[0], g.y - b.y[0]
+    m = g.m
+    m_star = sim.params.m_star
+    r = np.hypot(x, y)
+    cs = h_over_r * np.sqrt(m_star / r)
+    vr = (g.vx * x + g.vy * y) / r
+    vphi = (x * g.vy - y * g.vx) / r
+    if setup == "annulus":
+        bands = [(4.0 + 0.5 * k, 4.5 + 0.5 * k) for k in range(5)]
+        inner = bands
+        a_lo, a_hi = 4.0, 6.5
+        radii = [4.75, 5.25, 5.75]
+    else:
+        bands = [(1.0 + k, 2.0 + k) for k in range(9)]
+        inner = [bd for bd in bands if bd[0] >= 3.0 and bd[1] <= 8.0]
+        a_lo, a_hi = 3.0, 8.0
+        radii = [4.0 + 0.5 * k for k in range(7)]
+    rms = []
+    for lo, hi in bands:
+        s = (r >= lo) & (r < hi)
+        rms.append(float(np.sqrt(np.mean((vr[s] / cs[s]) ** 2))) if s.sum() > 5 else float("nan"))
+    rms_in = [v for (lo, hi), v in zip(bands, rms) if (lo, hi) in inner]
+    # deviations from the mass-weighted means in 0.1 AU bins
+    edges = np.arange(0.0, 20.0 + 1e-9, 0.1)
+    k = np.clip(np.searchsorted(edges, r) - 1, 0, edges.size - 2)
+    mb = np.bincount(k, weights=m, minlength=edges.size)
+    mean_vr = np.bincount(k, weights=m * vr, minlength=edges.size) / np.maximum(mb, 1e-300)
+    mean_vp = np.bincount(k, weights=m * vphi, minlength=edges.size) / np.maximum(mb, 1e-300)
+    dvr, dvp = vr - mean_vr[k], vphi - mean_vp[k]
+    s = (r >= a_lo) & (r < a_hi)
+    alpha_r = float(np.sum(m[s] * dvr[s] * dvp[s]) / np.sum(m[s] * cs[s] ** 2)) if s.any() else float("nan")
+    # hydrodynamic acceleration: the evaluation's a minus the star's (and bodies') pull
+    gx, gy = np.zeros_like(x), np.zeros_like(x)
+    gas_accel_from_bodies(g.x, g.y, b.x, b.y, b.m, sim.derivs.eps2, gx, gy)
+    ahx, ahy = g.ax - gx, g.ay - gy
+    torque = m * (x * ahy - y * ahx)
+    nu_t, nu_r = [], []
+    dR = 0.2
+    for R in radii:
+        T = float(np.sum(torque[r < R]))
+        band = np.abs(r - R) < 0.5 * dR
+        sig = float(np.sum(m[band])) / (2 * math.pi * R * dR)
+        rey = (R / dR) * float(np.sum(m[band] * dvr[band] * dvp[band]))
+        norm = 3 * math.pi * sig * R * R * math.sqrt(m_star / R ** 3) * NU0_CODE
+        nu_t.append(-T / norm if norm > 0 else float("nan"))
+        nu_r.append(rey / norm if norm > 0 else float("nan"))
+    ph = float(math.hypot(np.sum(m * ahx), np.sum(m * ahy)) / max(np.sum(m * np.hypot(ahx, ahy)), 1e-300))
+    lh = float(np.sum(torque) / max(np.sum(np.abs(torque)), 1e-300))
+    sel = (r > 5.0) & (r < 5.4)
+    hH = float(np.median(g.h[sel]) / (0.05 * 5.2)) if sel.any() else float("nan")
+    return {"rms": rms, "rms_max": float(np.nanmax(rms_in)), "alpha_R": alpha_r,
+            "radii": radii, "nu_torque": nu_t, "nu_reyn": nu_r,
+            "nu_eff": [a + c for a, c in zip(nu_t, nu_r)],
+            "p_hydro": ph, "l_hydro": lh, "lz": float(np.sum(m * (x * g.vy - y * g.vx))),
+            "hH": hH}
+
+
+def main():
+    if "--summary" in sys.argv:
+        k = sys.argv.index("--summary")
+        return summary(sys.argv[k + 1], sys.argv[1:k] + sys.argv[k + 2:])
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--setup", choices=("annulus", "disc", "jupiter"), default="annulus")
+    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--orbits", type=float, default=6.0)
+    ap.add_argument("--every", type=float, default=0.5)
+    ap.add_argument("--variant", default="{}")
+    ap.add_argument("--name", default="paper")
+    ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks" / "quiet_disc.jsonl"))
+    ap.add_argument("--summary", help="print the decision table of this JSON-lines file and exit (its own options: "
+                                      "--orbits, --avg, --nu-avg, --band, --mass-at)")
+    ap.add_argument("--snap-at", default="", help="orbits (comma-separated) at which to save particle npz files")
+    args = ap.parse_args()
+    snaps = {round(float(v), 3) for v in args.snap_at.split(",") if v}
+    change = json.loads(args.variant)
+    cfg = validate(merge(base_config(args.setup, args.n), change))
+    sig_ratio = kernels.sigma_per_h(cfg["sph"]["kernel"]) / kernels.sigma_per_h("m4")
+    cpu0, wall0 = time.process_time(), time.time()
+    sim = Simulation.from_config(cfg, log=lambda msg: None)
+    m0 = sim.mass_initial
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    out = open(args.out, "a")
+
+    def emit(orbit, status="ok"):
+        row = {"name": args.name, "setup": args.setup, "n0": args.n, "variant": change, "orbit": orbit,
+               "status": status, "n": int(sim.gas.n), "mass": float(sim.gas.m.sum() / m0),
+               "lost_in": sim.ledger.lost_inner / m0, "lost_out": sim.ledger.lost_outer / m0, "steps": sim.step_count,
+               "cpu": time.process_time() - cpu0, "wall": time.time() - wall0}
+        row.update(measure(sim, args.setup, cfg["eos"]["h_over_r"]))
+        row["hH_eff"] = row["hH"] * sig_ratio
+        out.write(json.dumps(row) + "\n")
+        out.flush()
+        print(f"{args.name} {orbit:5.1f} rms_max {row['rms_max']:.3f} aR {row['alpha_R']:+.2e} "
+              f"nu {np.mean(row['nu_eff']):+.2f} (T {np.mean(row['nu_torque']):+.2f}) mass {row['mass']:.3f} "
+              f"hH {row['hH']:.2f} steps {row['steps']} cpu {row['cpu']:.0f}", flush=True)
+
+    emit(0.0)
+    k = 0
+    while True:
+        k += 1
+        t_orb = args.every * k
+        if t_orb > args.orbits + 1e-9:
+            break
+        try:
+            while sim.t < t_orb * sim.params.output.time_unit - 1e-12:
+                sim.step()
+        except Exception as exc:   # a failed variant is a result too
+            emit(sim.t / sim.params.output.time_unit, status=f"failed: {type(exc).__name__}: {exc}"[:400])
+            break
+        emit(t_orb)
+        if round(t_orb, 3) in snaps:
+            g = sim.gas
+            np.savez_compressed(Path(args.out).parent / f"snap_{args.setup}_{args.name}_{args.n}_{t_orb:g}.npz",
+                                **{key: getattr(g, key) for key in ("x", "y", "vx", "vy", "h", "sigma", "m")})
+    out.close()
+
+
+def summary(path, rest):
+    """The decision table of a JSON-lines file: per run, rms v_r/c_s at chosen orbits, alpha_R
+    and nu_eff averages, disc mass kept, CPU per orbit."""
+    from collections import OrderedDict
+    ap = argparse.ArgumentParser(prog="quiet_disc.py --summary FILE")
+    ap.add_argument("--orbits", default="1,2,3,4,6")
+    ap.add_argument("--avg", default="10,50")
+    ap.add_argument("--nu-avg", default="5,20")
+    ap.add_argument("--band", default="max")
+    ap.add_argument("--mass-at", default="20,50")
+    args = ap.parse_args(rest)
+    runs = OrderedDict()
+    for line in open(path):
+        row = json.loads(line)
+        runs.setdefault((row["name"], row["n0"]), []).append(row)
+    orbits = [float(o) for o in args.orbits.split(",")]
+    a0, a1 = (float(v) for v in args.avg.split(","))
+    n0, n1 = (float(v) for v in args.nu_avg.split(","))
+
+
+    def val(row):
+        if args.band == "max":
+            return row["rms_max"]
+        if args.band == "interior":   # annulus: 4.5-6.0 AU bands
+            return max(row["rms"][1:4])
+        if args.band == "all":
+            return float(np.nanmax(row["rms"]))
+        idx = {"4.0": 0, "4.5": 1, "5.0": 2, "5.5": 3, "6.0": 4}[args.band]
+        return row["rms"][idx]
+
+
+    print("| run | N | h/H | h/H eff | " + " | ".join(f"{o:g} orb" for o in orbits) +
+          f" | alpha_R ({a0:g}-{a1:g}) | nu_eff/nu0 ({n0:g}-{n1:g}) [torque, Reynolds] | mass at " + "/".join(args.mass_at.split(",")) +
+          " | mass end | cpu/orbit [s] | status |")
+    print("|" + "---|" * (9 + len(orbits)))
+    for (name, n), rows in runs.items():
+        by = {round(r["orbit"], 3): r for r in rows}
+        cells = []
+        for o in orbits:
+            r = by.get(round(o, 3))
+            cells.append(f"{val(r):.3f}" if r else "-")
+        sel = [r for r in rows if a0 <= r["orbit"] <= a1 and r["status"] == "ok"]
+        aR = f"{np.mean([r['alpha_R'] for r in sel]):+.1e}" if sel else "-"
+        seln = [r for r in rows if n0 <= r["orbit"] <= n1 and r["status"] == "ok"]
+        if seln:
+            nu = np.mean([np.mean(r["nu_eff"]) for r in seln])
+            nt = np.mean([np.mean(r["nu_torque"]) for r in seln])
+            nr = np.mean([np.mean(r["nu_reyn"]) for r in seln])
+            nus = f"{nu:.2f} [{nt:.2f}, {nr:.2f}]"
+        else:
+            nus = "-"
+        last = rows[-1]
+        hh = np.median([r["hH"] for r in rows])
+        hhe = np.median([r["hH_eff"] for r in rows])
+        cpu = last["cpu"] / max(last["orbit"], 1e-9)
+        st = "ok" if last["status"] == "ok" else last["status"][:60]
+        masses = "/".join(f"{by[round(float(o), 3)]['mass']:.3f}" if round(float(o), 3) in by else "-"
+                          for o in args.mass_at.split(","))
+        print(f"| {name} | {n} | {hh:.2f} | {hhe:.2f} | " + " | ".join(cells) +
+              f" | {aR} | {nus} | {masses} | {last['mass']:.3f} @ {last['orbit']:g} | {cpu:.1f} | {st} |")
+
+
+if __name__ == "__main__":
+    main()
