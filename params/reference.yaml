@@ -5,6 +5,9 @@
 # 100 neighbours, bulk viscosity f = 0.5, XSPH x = 0.5.
 # Every run of the study is this model plus the changes in params/runs.yaml, then the
 # resolution profile's changes (params/profiles/<profile>.yaml) on top.
+# The method: the project's default `scheme: quiet` (the paper's terms plus the reconstructed-jump
+# viscosity, damping zones at the disc edges and an equilibrium start; docs/stability.md). For
+# the paper's exact method set `scheme: paper` here (the viscous-ring runs of the appendix do).
 name: reference
 setup: disc
 star_mass: 1.0

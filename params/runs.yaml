@@ -55,13 +55,13 @@ runs:
   # (tau = 0.02 -> 0.04 between t = 0 and 6e5 s); profiles out to 2.2 R0 (the figures' range).
   ring_nu:              # A.1: physical viscosity only
     group: ring
-    set: {setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: false, xsph: false, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: false, xsph: false, mg: false}}
   ring_nu_bulk_xsph:    # A.2: physical viscosity + bulk viscosity (f = 0.5) + XSPH (x = 0.5)
     group: ring
-    set: {setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: true, xsph: true, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: true, xsph: true, mg: false}}
   ring_bulk:            # A.3: bulk viscosity only (nu = 0, no XSPH)
     group: ring
-    set: {setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: true, xsph: false, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: true, xsph: false, mg: false}}
   ring_mg:              # A.5: Monaghan-Gingold beta = 1 only (nu = 0, no bulk, no XSPH)
     group: ring
-    set: {setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: false, xsph: false, mg: true, mg_alpha: 0.0, mg_beta: 1.0}}
+    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: false, xsph: false, mg: true, mg_alpha: 0.0, mg_beta: 1.0}}

@@ -21,6 +21,8 @@ class ConfigError(ValueError):
 # Each leaf: (default, type, comment). Types: float, int, bool, str, or a tuple of allowed strings.
 DEFAULTS = {
     "name": ("run", str, "run name, used for output files"),
+    "scheme": (("quiet", "paper"), str, "preset of the method switches (SCHEMES) under the file's own values: "
+                                        "quiet (the default) or paper (the paper's exact scheme)"),
     "setup": (("disc", "ring"), str, "initial condition: protoplanetary disc or viscous ring"),
     "star_mass": (1.0, float, "central star mass [Msun]"),
     "disc": {
@@ -109,6 +111,17 @@ DEFAULTS = {
         "map_pixels": (256, int, "pixels per side of the Sigma maps"),
         "progress_every": (10.0, float, "seconds of wall time between progress lines"),
     },
+}
+
+# The method presets: what `scheme` sets before the parameter file's own values (which win).
+# paper: the paper's scheme exactly (M4, Flebbe shear stress, bulk viscosity + XSPH, open edges,
+# v_phi as given). quiet: the same plus the artificial viscosity on reconstructed velocity jumps,
+# wave-damping zones inside the disc edges and an equilibrium start (docs/stability.md, "A quiet
+# disc": the variant that came closest to a quiet disc, at 1.3x the cost per particle-step).
+SCHEMES = {
+    "paper": {},
+    "quiet": {"viscosity": {"rav": True},
+              "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned"}},
 }
 
 PLANET_DEFAULTS = {
@@ -297,9 +310,26 @@ def _check_physics(cfg):
     return cfg
 
 
+def _with_scheme(user: dict) -> dict:
+    """user over the preset of its `scheme` (SCHEMES): keys the file sets win."""
+    scheme = user.get("scheme", _default_of(DEFAULTS["scheme"]))
+    if not isinstance(scheme, str) or scheme not in SCHEMES:
+        raise ConfigError(f"scheme: must be one of {list(SCHEMES)}, got {scheme!r}")
+    out = copy.deepcopy(SCHEMES[scheme])
+    for key, value in user.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = {**out[key], **value}
+        else:
+            out[key] = value
+    return out
+
+
 def validate(user: dict) -> dict:
-    """Merge `user` over the defaults and check it; returns the complete parameter tree."""
-    cfg = _merge("", user or {}, DEFAULTS)
+    """Merge `user` over its scheme's preset and the defaults and check it; returns the complete
+    parameter tree."""
+    if user is not None and not isinstance(user, dict):
+        raise ConfigError(f"parameters: must be a mapping, got {type(user).__name__}")
+    cfg = _merge("", _with_scheme(user or {}), DEFAULTS)
     return _check_physics(cfg)
 
 

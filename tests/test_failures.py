@@ -36,7 +36,7 @@ QUIET = dict(log=lambda msg: None)
 
 # 600 particles, 2-9 AU, a fixed Jupiter, all terms of the reference model on (~5 ms a step)
 USER = {
-    "name": "fail",
+    "name": "fail", "scheme": "paper",   # the paper's terms: c_s enters the pressure only
     "disc": {"n_particles": 600, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 5},
     "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}],
     "sph": {"n_neighbours": 40},

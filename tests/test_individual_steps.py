@@ -90,7 +90,7 @@ def kepler_config(individual):
     """Nearly pressureless test particles (H/r = 1e-3, no viscosity) on circular Kepler orbits
     between 1 and 8 AU: the force limit sqrt(h/a) spreads the steps over four rungs."""
     return validate({
-        "name": "kepler", "disc": {"n_particles": 800, "r_in": 1.0, "r_out": 8.0, "mass": 1e-6,
+        "name": "kepler", "scheme": "paper", "disc": {"n_particles": 800, "r_in": 1.0, "r_out": 8.0, "mass": 1e-6,
                                    "boundary_in": 0.5, "boundary_out": 20.0},
         "eos": {"h_over_r": 0.001}, "viscosity": {"nu": 0.0, "bulk": False, "xsph": False},
         "sph": {"n_neighbours": 30}, "integrator": {"individual": individual},
@@ -132,7 +132,7 @@ def test_kepler_orbits_keep_energy_and_angular_momentum(kepler_runs):
 
 # ---------------------------------------------------------------------------------- wake-up, mass
 WAKE_USER = {
-    "name": "wake", "disc": {"n_particles": 1500, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
+    "name": "wake", "scheme": "paper", "disc": {"n_particles": 1500, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
     "planets": [{"mass": 3.0, "a": 5.2, "e": 0.5, "orbit": "fixed", "accretion": "fixed"}],
     "sph": {"n_neighbours": 40}, "integrator": {"individual": True},
     "output": {"progress_every": 1e9, "checkpoint_every": 1e9}}

@@ -19,22 +19,24 @@ import numpy as np
 
 from ..pointwise import scale_column
 
-ViscositySwitches = namedtuple("ViscositySwitches", (
-    "shear",      # Flebbe shear stress with constant nu (nu > 0)
-    "bulk",       # the paper's artificial bulk viscosity
-    "bulk_f",     # its coefficient f (eq. 20)
-    "xsph",       # XSPH drift correction
-    "xsph_x",     # its coefficient x (eq. 22)
-    "mg",         # Monaghan-Gingold artificial viscosity
-    "mg_alpha",   # its alpha
-    "mg_beta",    # its beta
-    "pairwise",   # a central pairwise shear viscosity with the same nu in place of Flebbe's stress
-    "rav",        # artificial viscosity on reconstructed velocity jumps (Rosswog 2015)
-    "rav_alpha",  # its alpha
-    "rav_beta",   # its beta
-    "rav_limiter",  # slope limiter of the reconstruction: 0 none, 1 van Leer, 2 minmod
-    "rav_eta_crit",  # r_ij/h_ij below which the reconstruction fades out; 0: off
-))
+# field: (default: every term off, comment); ViscositySwitches() is the inviscid pressure-only scheme
+_FIELDS = {
+    "shear": (False, "Flebbe shear stress with constant nu (nu > 0)"),
+    "bulk": (False, "the paper's artificial bulk viscosity"),
+    "bulk_f": (0.5, "its coefficient f (eq. 20)"),
+    "xsph": (False, "XSPH drift correction"),
+    "xsph_x": (0.5, "its coefficient x (eq. 22)"),
+    "mg": (False, "Monaghan-Gingold artificial viscosity"),
+    "mg_alpha": (0.0, "its alpha"),
+    "mg_beta": (1.0, "its beta"),
+    "pairwise": (False, "a central pairwise shear viscosity with the same nu in place of Flebbe's stress"),
+    "rav": (False, "artificial viscosity on reconstructed velocity jumps (Rosswog 2015)"),
+    "rav_alpha": (1.0, "its alpha"),
+    "rav_beta": (2.0, "its beta"),
+    "rav_limiter": (1, "slope limiter of the reconstruction: 0 none, 1 van Leer, 2 minmod"),
+    "rav_eta_crit": (0.0, "r_ij/h_ij below which the reconstruction fades out; 0: off"),
+}
+ViscositySwitches = namedtuple("ViscositySwitches", tuple(_FIELDS), defaults=tuple(v[0] for v in _FIELDS.values()))
 
 RAV_LIMITERS = {"none": 0, "vanleer": 1, "minmod": 2}
 
