@@ -54,6 +54,7 @@ sys.path.insert(0, str(ROOT))
 
 from sphcore import units  # noqa: E402
 from sphcore.config import validate  # noqa: E402
+from sphcore.diagnostics import radial_velocity_noise  # noqa: E402
 from sphcore.physics.gravity import gas_accel_from_bodies  # noqa: E402
 from sphcore.simulation import Simulation  # noqa: E402
 from sphcore.sph import kernels  # noqa: E402
@@ -107,10 +108,7 @@ def measure(sim, setup, h_over_r):
         inner = [bd for bd in bands if bd[0] >= 3.0 and bd[1] <= 8.0]
         a_lo, a_hi = 3.0, 8.0
         radii = [4.0 + 0.5 * k for k in range(7)]
-    rms = []
-    for lo, hi in bands:
-        s = (r >= lo) & (r < hi)
-        rms.append(float(np.sqrt(np.mean((vr[s] / cs[s]) ** 2))) if s.sum() > 5 else float("nan"))
+    rms = [float(v) for v in radial_velocity_noise(g.x, g.y, g.vx, g.vy, b.x[0], b.y[0], m_star, h_over_r, bands)]
     rms_in = [v for (lo, hi), v in zip(bands, rms) if (lo, hi) in inner]
     # deviations from the mass-weighted means in 0.1 AU bins
     edges = np.arange(0.0, 20.0 + 1e-9, 0.1)

@@ -205,3 +205,17 @@ def mass_budget(disc_mass, accreted_per_planet, lost_inner, lost_outer, initial_
         "residual": residual,
         "relative_residual": residual / float(initial_mass) if initial_mass else np.nan,
     }
+
+
+def radial_velocity_noise(x, y, vx, vy, x0, y0, m_star, h_over_r, bands):
+    """rms of v_r / c_s of the particles in each radial band (r_lo, r_hi) about the star at
+    (x0, y0), c_s = (H/r) v_kep(r): the particle noise of a disc that should be still (NaN for a
+    band with 5 particles or fewer)."""
+    dx, dy = x - x0, y - y0
+    r = np.hypot(dx, dy)
+    vr_over_cs = (vx * dx + vy * dy) / r / (h_over_r * np.sqrt(m_star / r))
+    out = []
+    for lo, hi in bands:
+        sel = (r >= lo) & (r < hi)
+        out.append(float(np.sqrt(np.mean(vr_over_cs[sel] ** 2))) if sel.sum() > 5 else float("nan"))
+    return np.array(out)
