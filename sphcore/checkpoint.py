@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .state import BODY_FIELDS, GAS_FIELDS, Bodies, Gas
+from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
 # counters stored as attributes of the same name
 _COUNTERS = ("updates", "woken", "evaluations", "gradient_rows")
@@ -25,6 +25,9 @@ def to_dataset(sim) -> xr.Dataset:
     data = {f"gas_{k}": ("particle", getattr(gas, k)) for k in GAS_FIELDS}
     if gas.rung is not None:   # individual steps: the rungs of the next cycle (written at synchronisation points only)
         data["gas_rung"] = ("particle", gas.rung)
+    for k in BUFFER_FIELDS:   # the held annuli, if any
+        if getattr(gas, k) is not None:
+            data[f"gas_{k}"] = ("particle", getattr(gas, k))
     for k in BODY_FIELDS:
         data[f"body_{k}"] = ("body", getattr(b, k))
     npl = params.n_planets
@@ -86,6 +89,9 @@ def load_state(sim, ds):
     gas = Gas(**{k: ds[f"gas_{k}"].values.copy() for k in GAS_FIELDS})
     if "gas_rung" in ds and sim.params.integrator.individual:
         gas.rung = ds["gas_rung"].values.astype(np.int64)
+    for k in BUFFER_FIELDS:
+        if f"gas_{k}" in ds:
+            setattr(gas, k, ds[f"gas_{k}"].values.copy())
     b = Bodies(**{k: ds[f"body_{k}"].values.copy() for k in BODY_FIELDS})
     if b.x.size != 1 + sim.params.n_planets:
         raise io.CheckpointError(f"restart file has {b.x.size - 1} planets, parameters have {sim.params.n_planets}")
@@ -155,3 +161,5 @@ def init_from(sim, ds):
             b.m[k] = pl.mass
     b.accreted[:] = 0.0
     b.fix_orbits(sim.params.planets, sim.t)
+    if sim.gas.buffer is not None:   # the held annuli's orbits anew from t = 0 (`Simulation._start`)
+        sim.gas.b_r = sim.gas.b_omega = sim.gas.b_phase = None

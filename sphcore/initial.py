@@ -113,7 +113,7 @@ def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
 
 
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
-                   pressure_corrected=False, n_neighbours=100):
+                   pressure_corrected=False, n_neighbours=100, buffer_in=0.0, buffer_out=0.0):
     """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (docs/physics.md, initial
     conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
     docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
@@ -124,6 +124,11 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
 
     Returns a dict of float64 arrays x, y, vx, vy, m, sigma (analytic Sigma at the particle),
     h (initial smoothing length with n_neighbours inside 2h: h = sqrt(N_nb m/(pi Sigma))/2).
+
+    buffer_in, buffer_out > 0 [AU]: the lattice continues the same Sigma over [r_in - buffer_in,
+    r_out + buffer_out] with particles of the same mass, and the dict has "buffer" (uint8, 1
+    outside [r_in, r_out]: the held annuli of `physics/buffers.py`). The disc proper then holds
+    about n particles and disc_mass (to one ring's rounding).
     """
     rng = np.random.default_rng(seed)
     sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
@@ -131,10 +136,16 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
     def sig(r):
         return sigma0 * r ** -slope
 
-    r_ring, n_ring, _ = _ring_lattice(sig, r_in, r_out, int(n))
+    lo, hi = r_in - buffer_in, r_out + buffer_out
+    n_all = int(n) if lo == r_in and hi == r_out else \
+        int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
+    r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
     r, phi = _place_rings(r_ring, n_ring, rng)
     v_phi = _v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
-    return _assemble(r, phi, disc_mass / r.size, sig(r), v_phi, n_neighbours)
+    out = _assemble(r, phi, disc_mass / n, sig(r), v_phi, n_neighbours)
+    if buffer_in > 0.0 or buffer_out > 0.0:
+        out["buffer"] = ((r < r_in) | (r > r_out)).astype(np.uint8)
+    return out
 
 
 def ring_particles(n, tau0, r_min, r_max, ring_mass, r0, m_star, h_over_r, seed=0,

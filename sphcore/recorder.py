@@ -49,11 +49,17 @@ class Recorder:
         r["a"].append(a)
         r["e"].append(e)
         r["accreted"].append(b.accreted[1:].copy())
-        r["disc_mass"].append(float(gas.m.sum()))
+        r["disc_mass"].append(gas.disc_mass())
         r["lost_inner"].append(sim.ledger.lost_inner)
         r["lost_outer"].append(sim.ledger.lost_outer)
-        r["lz"].append(diagnostics.angular_momentum(gas.x, gas.y, gas.vx, gas.vy, gas.m, b.x, b.y, b.vx, b.vy, b.m))
-        r["n"].append(gas.n)
+        d = gas.disc()   # without the held annuli, if any
+        if d is None:
+            r["lz"].append(diagnostics.angular_momentum(gas.x, gas.y, gas.vx, gas.vy, gas.m, b.x, b.y, b.vx, b.vy, b.m))
+            r["n"].append(gas.n)
+        else:
+            r["lz"].append(diagnostics.angular_momentum(gas.x[d], gas.y[d], gas.vx[d], gas.vy[d], gas.m[d],
+                                                        b.x, b.y, b.vx, b.vy, b.m))
+            r["n"].append(int(np.count_nonzero(d)))
         r["dt"].append(sim.dt_next)
         r["star_x"].append(float(b.x[0]))
         r["star_y"].append(float(b.y[0]))
@@ -69,7 +75,9 @@ class Recorder:
 
     def map(self, sim):
         gas = sim.gas
-        out = diagnostics.sigma_map(gas.x, gas.y, gas.m, gas.h, self.output.map_extent, self.output.map_pixels)
+        d = gas.disc()
+        x, y, m, h = (gas.x, gas.y, gas.m, gas.h) if d is None else (gas.x[d], gas.y[d], gas.m[d], gas.h[d])
+        out = diagnostics.sigma_map(x, y, m, h, self.output.map_extent, self.output.map_pixels)
         grid = out[0] if isinstance(out, tuple) else out
         self.maps["time"].append(sim.t)
         self.maps["sigma"].append(np.asarray(grid, dtype=np.float64))

@@ -31,7 +31,7 @@ from . import checkpoint, config as config_mod, driver, failure, initial, integr
 from .derivs import direct, evaluate
 from .failure import SimulationError  # noqa: F401  (part of the API: raised by every failing run)
 from .params import RunParams
-from .physics import damping, sinks
+from .physics import buffers, damping, sinks
 from .recorder import Recorder
 from .state import Bodies, Counters, Gas, Ledger
 from .workspace import Workspace
@@ -83,7 +83,8 @@ class Simulation:
             d = c["disc"]
             gas = initial.disc_particles(d["n_particles"], d["r_in"], d["r_out"], d["mass"],
                                          d["sigma_slope"], par.m_star, par.h_over_r, seed=d["seed"],
-                                         pressure_corrected=d["pressure_corrected"], n_neighbours=nnb)
+                                         pressure_corrected=d["pressure_corrected"], n_neighbours=nnb,
+                                         buffer_in=d["buffer_in"], buffer_out=d["buffer_out"])
         else:
             rg = c["ring"]
             gas = initial.ring_particles(rg["n_particles"], rg["tau0"], rg["x_min"], rg["x_max"],
@@ -91,7 +92,7 @@ class Simulation:
                                          pressure_corrected=True, n_neighbours=nnb)
         fields = {k: np.ascontiguousarray(gas[k], dtype=np.float64) for k in ("x", "y", "vx", "vy", "m", "sigma", "h")}
         n = fields["x"].size
-        sim.gas = Gas(**fields, pid=np.arange(n, dtype=np.int64))
+        sim.gas = Gas(**fields, pid=np.arange(n, dtype=np.int64), buffer=gas.get("buffer"))
         sim.next_pid = n
         b = sim.bodies = Bodies.zeros(1 + par.n_planets)
         b.m[0] = par.m_star
@@ -137,8 +138,11 @@ class Simulation:
         (a new run only), the damping zones' target, the first timestep."""
         if self.params.star_free:
             self.bodies.zero_momentum(self.gas)
-        self.mass_initial = float(np.sum(self.gas.m))
+        self.mass_initial = self.gas.disc_mass()
         g = self.gas
+        if g.buffer is not None and g.b_r is None:   # a new run with held annuli: their orbits
+            d = self.cfg["disc"]
+            buffers.set_orbits(g, self.bodies, self.t, self.params.m_star, self.params.h_over_r, d["sigma_slope"])
         self.evaluate(g.vx, g.vy, g.sigma)
         if fresh and self.params.equilibrium_start != "none":
             self._equilibrium_start()

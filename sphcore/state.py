@@ -26,16 +26,17 @@ from .sph.neighbours import hilbert_order
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
 CYCLE_FIELDS = ("rung", "t0", "t1")   # individual steps: rung of the next step; step [t0, t1] in ticks
+BUFFER_FIELDS = ("buffer", "b_r", "b_omega", "b_phase")   # held annuli (`physics/buffers.py`): flag and orbit
 BODY_FIELDS = ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted")
 
 
 class Gas:
     """The particles (module docstring); a field is None until it is first computed."""
     FIELDS = GAS_FIELDS
-    __slots__ = GAS_FIELDS + CYCLE_FIELDS + ("_extra",)
+    __slots__ = GAS_FIELDS + CYCLE_FIELDS + BUFFER_FIELDS + ("_extra",)
 
     def __init__(self, **arrays):
-        for name in GAS_FIELDS + CYCLE_FIELDS:
+        for name in GAS_FIELDS + CYCLE_FIELDS + BUFFER_FIELDS:
             setattr(self, name, arrays.pop(name, None))
         if arrays:
             raise TypeError(f"Gas: unknown fields {sorted(arrays)}")
@@ -46,8 +47,8 @@ class Gas:
         return self.x.size
 
     def arrays(self):
-        """(name, array) of every field that is set (the restart fields and the cycle's)."""
-        for name in GAS_FIELDS + CYCLE_FIELDS:
+        """(name, array) of every field that is set (the restart fields, the cycle's, the held annuli's)."""
+        for name in GAS_FIELDS + CYCLE_FIELDS + BUFFER_FIELDS:
             a = getattr(self, name)
             if a is not None:
                 yield name, a
@@ -65,6 +66,14 @@ class Gas:
                 setattr(self, name, out)
         extra = self._extra
         return extra.pop("_vx"), extra.pop("_vy"), extra.pop("_sig")
+
+    def disc(self):
+        """Mask of the disc's own particles (all but the held annuli), or None when there are none held."""
+        return None if self.buffer is None else self.buffer == 0
+
+    def disc_mass(self):
+        d = self.disc()
+        return float(self.m.sum()) if d is None else float(self.m[d].sum())
 
     def compact(self, code):
         """Remove the particles with code != 0, in place and in order."""
@@ -131,9 +140,11 @@ class Bodies:
             self.vx[k], self.vy[k] = self.vx[0] + float(vx), self.vy[0] + float(vy)
 
     def zero_momentum(self, gas):
-        """Give the star the velocity that makes the total momentum (gas + bodies) zero."""
-        px = np.sum(gas.m * gas.vx) + np.sum(self.m[1:] * self.vx[1:])
-        py = np.sum(gas.m * gas.vy) + np.sum(self.m[1:] * self.vy[1:])
+        """Give the star the velocity that makes the total momentum (disc gas + bodies) zero."""
+        d = gas.disc()
+        m, vx, vy = (gas.m, gas.vx, gas.vy) if d is None else (gas.m[d], gas.vx[d], gas.vy[d])
+        px = np.sum(m * vx) + np.sum(self.m[1:] * self.vx[1:])
+        py = np.sum(m * vy) + np.sum(self.m[1:] * self.vy[1:])
         self.vx[0] = -px / self.m[0]
         self.vy[0] = -py / self.m[0]
 

@@ -15,6 +15,7 @@ place in the particle fields.
 import numpy as np
 
 from .. import failure
+from ..physics import buffers
 from ..pointwise import axpy, drift
 from .common import advance_sigma, body_limit, dt_limits, particle_limits
 
@@ -60,6 +61,8 @@ class GlobalKDK:
         vx_pred = axpy(vx_half, half, gas.ax, ws.array("vx_pred", n))
         vy_pred = axpy(vy_half, half, gas.ay, ws.array("vy_pred", n))
         sig_pred = advance_sigma(summation, sig_half, gas.dsigma, half, ws, ws.array("sig_pred", n))
+        if gas.buffer is not None:   # the held annuli on their orbits at t + dt
+            buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),))
         # the evaluation reorders the particles (v_half among them) and the predictions
         sim.evaluate(vx_pred, vy_pred, sig_pred)
         gas = sim.gas
@@ -70,6 +73,8 @@ class GlobalKDK:
         gas.sigma = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
         b.vx[free] += half * b.ax[free]
         b.vy[free] += half * b.ay[free]
+        if gas.buffer is not None:
+            buffers.hold(gas, b, sim.t)
         failure.check_energy(sim)
         sim.step_count += 1
         sim.remove_particles()

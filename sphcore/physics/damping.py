@@ -75,11 +75,14 @@ def radial_table(r, v, m, r_lo, r_hi, n_bins):
 def target_table(gas, bodies, damping):
     """The zones' target v_phi,0(r): the mass-weighted mean v_phi of the particles in radial bins
     of a quarter of the median h over the disc (r_in, r_out)."""
-    dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
+    d = gas.disc()   # the disc's own particles (not the held annuli of `buffers.py`)
+    x, y, vx, vy, m, h = (gas.x, gas.y, gas.vx, gas.vy, gas.m, gas.h) if d is None else \
+        (gas.x[d], gas.y[d], gas.vx[d], gas.vy[d], gas.m[d], gas.h[d])
+    dx, dy = x - bodies.x[0], y - bodies.y[0]
     r = np.hypot(dx, dy)
-    vphi = (dx * gas.vy - dy * gas.vx) / r
-    n_bins = max(20, int((damping.r_out - damping.r_in) / (0.25 * float(np.median(gas.h)))))
-    return radial_table(r, vphi, gas.m, damping.r_in, damping.r_out, n_bins)
+    vphi = (dx * vy - dy * vx) / r
+    n_bins = max(20, int((damping.r_out - damping.r_in) / (0.25 * float(np.median(h)))))
+    return radial_table(r, vphi, m, damping.r_in, damping.r_out, n_bins)
 
 
 def apply(gas, bodies, m_star, damping, table, dt):

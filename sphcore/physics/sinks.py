@@ -43,6 +43,9 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
     code = ws.array("removal_code", n, dtype=np.uint8)
     index = ws.array("removal_index", n, dtype=np.int64)
     removed = boundary_codes(gas.x, gas.y, bodies.x[0], bodies.y[0], params.r_in ** 2, params.r_out ** 2, code)
+    if gas.buffer is not None:   # the held annuli lie beyond the boundaries and stay (`buffers.py`)
+        code[gas.buffer != 0] = 0
+        removed = int(np.count_nonzero(code))
     roche = roche_radii(params, bodies)
     zones = []
     for k, pl in enumerate(params.planets, start=1):

@@ -1,0 +1,49 @@
+"""Open boundaries that make no edge: held annuli of particles beyond them (`disc.buffer_in`,
+`disc.buffer_out`).
+
+With the open boundaries at the disc's edges (the paper's set-up) every edge is a free surface:
+it expands into the vacuum at about the sound speed and whatever crosses the boundary is
+removed. A grid code's outflow boundary copies Sigma into ghost cells instead. Here the initial
+lattice continues over [r_in - buffer_in, r_in) and (r_out, r_out + buffer_out] with the same
+Sigma and particle mass, and those particles are held on circular orbits about the star,
+
+    r = r_0,  phi = phi_0 + Omega t,  v = r_0 Omega e_phi,  Omega = v_phi(r_0) / r_0,
+
+v_phi the pressure-corrected equilibrium of the power-law disc. They enter the SPH sums of the
+disc particles (density, pressure, viscosity) like any neighbour, so the disc sees a continued
+disc at its boundaries, but they are not integrated, never removed, and not part of the disc's
+mass, records or maps. Disc particles that cross a boundary are removed as before. Global steps
+only. Not conservative: the held particles exchange momentum with the disc without moving (as
+the ghost cells of a grid code do).
+"""
+import numpy as np
+
+from ..initial import _v_phi   # noqa: F401  (the equilibrium v_phi of the initial conditions)
+
+
+def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
+    """The held particles' circular orbits from their current positions (time t)."""
+    held = gas.buffer != 0
+    dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
+    r0 = np.hypot(dx, dy)
+    omega = _v_phi(r0, m_star, h_over_r, -float(slope), True) / r0
+    gas.b_r = np.where(held, r0, 0.0)
+    gas.b_omega = np.where(held, omega, 0.0)
+    gas.b_phase = np.where(held, np.arctan2(dy, dx) - omega * t, 0.0)
+
+
+def hold(gas, bodies, t, vel=()):
+    """Put the held particles where their orbits are at time t (positions and velocities: gas.vx,
+    gas.vy and the arrays in vel, e.g. the step's predicted velocities)."""
+    held = gas.buffer != 0
+    r0, om, ph = gas.b_r[held], gas.b_omega[held], gas.b_phase[held]
+    ang = ph + om * t
+    c, s = np.cos(ang), np.sin(ang)
+    gas.x[held] = bodies.x[0] + r0 * c
+    gas.y[held] = bodies.y[0] + r0 * s
+    vx, vy = bodies.vx[0] - r0 * om * s, bodies.vy[0] + r0 * om * c
+    gas.vx[held] = vx
+    gas.vy[held] = vy
+    for ux, uy in vel:
+        ux[held] = vx
+        uy[held] = vy
