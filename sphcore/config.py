@@ -286,8 +286,6 @@ def _check_physics(cfg):
             if d["boundary_in"] or d["boundary_out"]:
                 raise ConfigError("disc.buffer_in: the held annuli continue the disc beyond its edges, which must be "
                                   "the open boundaries (disc.boundary_in/out = 0)")
-            if cfg["integrator"]["individual"]:
-                raise ConfigError("disc.buffer_in: held annuli work with global steps only (integrator.individual)")
         if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
             raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")
         r_in, r_out = d["r_in"], d["r_out"]

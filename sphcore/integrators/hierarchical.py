@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from .. import failure
+from ..physics import buffers
 from ..physics.gravity import body_accelerations
 from ..physics.sinks import roche_radii
 from ..pointwise import drift, masked_min, zero_unless
@@ -132,6 +133,8 @@ class Hierarchical:
             vy_pred = np.multiply(tau, gas.ay, out=ws.array("vy_pred", n))
             np.add(gas.vy, vy_pred, out=vy_pred)
             sig_pred = advance_sigma(summation, gas.sigma, gas.dsigma, tau, ws, ws.array("sig_pred", n))
+            if gas.buffer is not None:   # the held annuli on their orbits now
+                buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),))
             active = np.equal(gas.t1, tnow, out=ws.array("active", n, dtype=np.bool_))
             if active.any():
                 d = sim.evaluate(vx_pred, vy_pred, sig_pred, active)
@@ -161,12 +164,16 @@ class Hierarchical:
                 self._new_rungs(sim, tnow, active)
                 for hook in sim.hooks.on_substep:
                     hook(sim, tnow)
+            if gas.buffer is not None:   # kicks and wake-ups moved them: back on their orbits
+                buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),))
             # the velocities now: the active ones are synchronised, the others predicted
             np.copyto(vx_pred, gas.vx, where=active)
             np.copyto(vy_pred, gas.vy, where=active)
             sim.remove_particles((vx_pred, vy_pred))
         gas = sim.gas
         gas.t0 = gas.t1 = None
+        if gas.buffer is not None:
+            buffers.hold(gas, b, sim.t)
         failure.check_energy(sim)
         sim.step_count += 1
         sim.remove_particles()

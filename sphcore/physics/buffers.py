@@ -12,8 +12,8 @@ Sigma and particle mass, and those particles are held on circular orbits about t
 v_phi the pressure-corrected equilibrium of the power-law disc. They enter the SPH sums of the
 disc particles (density, pressure, viscosity) like any neighbour, so the disc sees a continued
 disc at its boundaries, but they are not integrated, never removed, and not part of the disc's
-mass, records or maps. Disc particles that cross a boundary are removed as before. Global steps
-only. Not conservative: the held particles exchange momentum with the disc without moving (as
+mass, records or maps. Disc particles that cross a boundary are removed as before. Both
+integrators hold them at every (sub)step. Not conservative: the held particles exchange momentum with the disc without moving (as
 the ghost cells of a grid code do).
 """
 import numpy as np
