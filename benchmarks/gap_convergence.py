@@ -4,11 +4,16 @@
                                          [--safeties 1.0 0.5] [--safety-max-n 8000]
                                          [--orbits 20] [--jobs 2] [--ref-budget 900]
                                          [--individual-n 2000 4000 8000 16000]
+                                         [--scheme quiet|paper]
+    python benchmarks/gap_convergence.py --pareto    # both schemes' CSVs on one plot
 
 Setup of tests/test_gap.py (paper Sect. 4.1.1): disc 3.5-7.5 AU, Sigma ~ r^-3/4, 0.005 Msun,
 open boundaries at 2 and 10 AU, Jupiter on a fixed circular orbit at 5.2 AU accreting without
 growing, 50 neighbours, reference physics (the schema defaults: H/r = 0.05, nu0, bulk
-viscosity, XSPH), global timesteps. Each run goes to 20 orbits of the planet; N = 2000-16000
+viscosity, XSPH), global timesteps, the method of --scheme (default: the code's default,
+quiet; its damping zones lie inside the disc edges, 3.5-3.7 and 6.5-7.5 AU). With a scheme
+given the outputs are gap_convergence_<scheme>.csv/.png; --pareto plots L1 (each scheme against
+its own reference) against wall time for both. Each run goes to 20 orbits of the planet; N = 2000-16000
 at `integrator.safety` 1.0, N <= 8000 also at safety 0.5, the --individual-n runs with
 individual timesteps (`integrator.individual`, safety 1.0), and a reference run at N = 32000
 (global, safety 1.0). If a few probe steps of the reference predict more than --ref-budget seconds for
@@ -44,10 +49,13 @@ import _util  # noqa: E402
 R_IN, R_OUT, A_PLANET, BINS = 3.5, 7.5, 5.2, 32
 
 
+SCHEME = None   # --scheme (None: the code's default)
+
+
 def gap_config(n, safety, orbits, individual=False):
     from sphcore.config import validate
     return validate({
-        "name": "gap_convergence",
+        "name": "gap_convergence", **({"scheme": SCHEME} if SCHEME else {}),
         "disc": {"n_particles": n, "r_in": R_IN, "r_out": R_OUT, "mass": 0.005,
                  "boundary_in": 2.0, "boundary_out": 10.0},
         "sph": {"n_neighbours": 50},
@@ -132,7 +140,14 @@ def main():
     ap.add_argument("--individual-n", type=int, nargs="*", default=[2000, 4000, 8000, 16000],
                     help="N of the runs with individual timesteps (safety 1.0); none: omit them")
     ap.add_argument("--individual", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--scheme", choices=["quiet", "paper"], help="method preset (default: the code's default)")
+    ap.add_argument("--pareto", action="store_true", help="plot gap_convergence_{paper,quiet}.csv together and exit")
     a = ap.parse_args()
+    global SCHEME
+    SCHEME = a.scheme
+    if a.pareto:
+        return _pareto()
+    tag = f"_{a.scheme}" if a.scheme else ""
     if a.worker == "run":
         _util.emit(worker_run(a.n[0], a.safety, a.orbits, a.individual))
         return
@@ -143,7 +158,8 @@ def main():
     ref_n = a.ref_n
     if ref_n and ref_n not in a.n:
         pr = _util.run_worker("gap_convergence.py", ["probe", "--n", str(ref_n), "--orbits", str(a.orbits),
-                                                     "--probe-steps", str(a.probe_steps)], 1)
+                                                     "--probe-steps", str(a.probe_steps)]
+                              + (["--scheme", a.scheme] if a.scheme else []), 1)
         print(f"probe N {ref_n}: {pr['s_per_step']:.3f} s/step, {pr['steps_per_orbit']:.0f} steps/orbit at t = 0, "
               f"predicted {pr['predicted_s']:.0f} s for {a.orbits:g} orbits (load {pr['load']:.2f})", flush=True)
         if pr["predicted_s"] > a.ref_budget:
@@ -163,7 +179,8 @@ def main():
         n, s, individual = job
         return _util.run_worker("gap_convergence.py", ["run", "--n", str(n), "--safety", str(s),
                                                        "--orbits", str(a.orbits)]
-                                + (["--individual"] if individual else []), 1)
+                                + (["--individual"] if individual else [])
+                                + (["--scheme", a.scheme] if a.scheme else []), 1)
 
     rows = []
     t0 = time.perf_counter()
@@ -204,14 +221,47 @@ def main():
     for r, fr in zip(rows, flat):
         for i, v in enumerate(r["sigma_sph"]):
             fr[f"sigma_sph_{i:02d}"] = v
-    _util.write_csv("gap_convergence.csv", flat)
+    _util.write_csv(f"gap_convergence{tag}.csv", flat)
     (_util.OUT / "gap_convergence_partial.csv").unlink(missing_ok=True)
     _util.print_table(rows, ["n", "integrator", "safety", "steps", "updates", "wall_s", "cpu_s", "l1", "gap_depth",
                              "load"])
-    _plot(rows, ref, series, orders)
+    _plot(rows, ref, series, orders, tag)
 
 
-def _plot(rows, ref, series, orders):
+def _pareto():
+    """L1 against wall time of the global-step series of both schemes (each against its own
+    reference), from gap_convergence_paper.csv and gap_convergence_quiet.csv."""
+    import csv
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for scheme, mk in (("paper", "o"), ("quiet", "s")):
+        path = _util.OUT / f"gap_convergence_{scheme}.csv"
+        if not path.exists():
+            print(f"{path} missing: run --scheme {scheme} first")
+            continue
+        rows = [r for r in csv.DictReader(open(path)) if r["integrator"] == "global" and float(r["safety"]) == 1.0
+                and int(r["n"]) != int(r["reference_n"])]
+        rows.sort(key=lambda r: int(r["n"]))
+        ax.plot([float(r["wall_s"]) for r in rows], [float(r["l1"]) for r in rows], marker=mk,
+                label=f"{scheme} (reference N = {rows[0]['reference_n']})")
+        for r in rows:
+            ax.annotate(r["n"], (float(r["wall_s"]), float(r["l1"])), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            print(f"{scheme}: N {r['n']}, wall {float(r['wall_s']):.1f} s, L1 {float(r['l1']):.3f}, "
+                  f"gap depth {float(r['gap_depth']):.3f}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time for 20 orbits [s] (1 thread)")
+    ax.set_ylabel("L1 of Sigma_sph(r) vs the scheme's reference")
+    ax.set_title("gap profile after 20 orbits: paper vs quiet scheme")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(_util.OUT / "gap_convergence_pareto.png", dpi=120)
+    print("wrote results/benchmarks/gap_convergence_pareto.png")
+
+
+def _plot(rows, ref, series, orders, tag=""):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -233,8 +283,8 @@ def _plot(rows, ref, series, orders):
     ax.set_title("gap profile after 20 orbits (fixed Jupiter), labels: N")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(_util.OUT / "gap_convergence.png", dpi=120)
-    print("wrote results/benchmarks/gap_convergence.png")
+    fig.savefig(_util.OUT / f"gap_convergence{tag}.png", dpi=120)
+    print(f"wrote results/benchmarks/gap_convergence{tag}.png")
 
 
 if __name__ == "__main__":

@@ -173,7 +173,7 @@ def main():
 
     def emit(orbit, status="ok"):
         row = {"name": args.name, "setup": args.setup, "n0": args.n, "variant": change, "orbit": orbit,
-               "status": status, "n": int(sim.gas.n), "mass": float(sim.gas.m.sum() / m0),
+               "status": status, "n": int(sim.gas.n), "mass": sim.gas.disc_mass() / m0,
                "lost_in": sim.ledger.lost_inner / m0, "lost_out": sim.ledger.lost_outer / m0, "steps": sim.step_count,
                "cpu": time.process_time() - cpu0, "wall": time.time() - wall0}
         row.update(measure(sim, args.setup, cfg["eos"]["h_over_r"]))
