@@ -8,10 +8,14 @@ from .timestep import particle_timesteps
 
 def particle_limits(sim):
     """min(Courant, force, viscous) limit of every particle from the last evaluation, without
-    the safety factor (`timestep.particle_timesteps`), in the workspace buffer "dt"."""
+    the safety factor (`timestep.particle_timesteps`), in the workspace buffer "dt". The held
+    annuli (`physics/buffers.py`) follow their orbits exactly and set no limit (inf)."""
     it, gas, d = sim.params.integrator, sim.gas, sim.derivs
-    return sim.timer("particle_timesteps", particle_timesteps, gas.h, gas.ax, gas.ay, d.cs, d.div, d.vsig,
-                     it.courant, it.force, it.viscous, sim.params.nu, sim.ws.array("dt", gas.n))
+    dt = sim.timer("particle_timesteps", particle_timesteps, gas.h, gas.ax, gas.ay, d.cs, d.div, d.vsig,
+                   it.courant, it.force, it.viscous, sim.params.nu, sim.ws.array("dt", gas.n))
+    if gas.buffer is not None:
+        dt[gas.buffer != 0] = np.inf
+    return dt
 
 
 def body_limit(sim):

@@ -1,0 +1,43 @@
+"""The viscous ring (the appendix set-up) under both schemes: does the default scheme keep the
+ring's conclusions?
+
+    python benchmarks/ring_schemes.py [N ...]     (default 10000 20000 40000)
+
+For each N and scheme (paper, quiet): the ring with physical nu only, with nu + bulk + XSPH, and
+with nu = 0 and no paper term (so quiet leaves only its reconstructed-jump viscosity), each to
+6e5 s; nu_eff / nu0 from the fitted spreading (sphcore.ringtest.effective_nu_from_spreading) and
+the L1 error against the analytic nu0 profile at 0, 3e5 and 6e5 s. Writes
+results/benchmarks/ring_schemes.csv and prints a Markdown table. One process, one numba thread.
+"""
+import csv
+import os
+import sys
+import time
+
+from sphcore import ringtest
+
+CASES = [("nu", "paper"), ("nu", "quiet"), ("nu_bulk_xsph", "paper"), ("nu_bulk_xsph", "quiet"), ("none", "quiet")]
+
+
+def main(sizes):
+    rows = []
+    print("| N | variant | scheme | nu_eff / nu0 | L1 at 0 / 3e5 / 6e5 s | wall [s] |\n|---|---|---|---|---|---|")
+    for n in sizes:
+        for variant, scheme in CASES:
+            t0 = time.perf_counter()
+            res = ringtest.run_ring(variant, n_particles=n, scheme=scheme)
+            row = {"n": n, "variant": variant, "scheme": scheme, "nu_eff": ringtest.effective_nu_from_spreading(res),
+                   "l1_0": res["l1"][0], "l1_mid": res["l1"][1], "l1_end": res["l1"][-1],
+                   "wall_s": time.perf_counter() - t0}
+            rows.append(row)
+            print(f"| {n} | {variant} | {scheme} | {row['nu_eff']:.3f} | {row['l1_0']:.3f} / {row['l1_mid']:.3f} / "
+                  f"{row['l1_end']:.3f} | {row['wall_s']:.0f} |", flush=True)
+    os.makedirs("results/benchmarks", exist_ok=True)
+    with open("results/benchmarks/ring_schemes.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+if __name__ == "__main__":
+    main([int(a) for a in sys.argv[1:]] or [10000, 20000, 40000])
