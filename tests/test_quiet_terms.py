@@ -17,6 +17,8 @@ from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
 from sphcore.sph import kernels, leafpass, passes, reference
 from sphcore.sph.neighbours import morton_order, neighbour_list
 
+from test_leafpass import _particles   # a Keplerian disc of 3000 particles with h varying 2x
+
 OFF = ViscositySwitches(shear=False, bulk=False, bulk_f=0.5, xsph=False, xsph_x=0.0, mg=False, mg_alpha=0.0,
                         mg_beta=0.0, pairwise=False, rav=False, rav_alpha=1.0, rav_beta=2.0, rav_limiter=1,
                         rav_eta_crit=0.0)
@@ -38,20 +40,6 @@ def test_wendland_c4_normalised_and_derivative():
     # standard deviations per dimension (kernels docstring): 31/98 and 7/33 h^2
     assert abs(kernels.sigma_per_h("m4") ** 2 - 31 / 98) < 1e-10
     assert abs(kernels.sigma_per_h("wendland_c4") ** 2 - 7 / 33) < 1e-10
-
-
-def _particles(n=3000, seed=3):
-    rng = np.random.default_rng(seed)
-    r = np.sqrt(rng.uniform(0.3, 1.0, n))
-    phi = rng.uniform(0, 2 * np.pi, n)
-    x, y = r * np.cos(phi), r * np.sin(phi)
-    order = morton_order(x, y)
-    x, y = x[order], y[order]
-    m = np.full(n, 1.0 / n)
-    h = 0.03 * (1 + 0.8 * rng.random(n)) * r ** 0.5
-    vx = -y / r[order] ** 1.5 + 0.01 * rng.standard_normal(n)
-    vy = x / r[order] ** 1.5 + 0.01 * rng.standard_normal(n)
-    return x, y, vx, vy, m, h
 
 
 def test_wendland_leaf_passes_match_list_passes():

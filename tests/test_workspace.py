@@ -12,6 +12,8 @@ from sphcore.simulation import Simulation
 from sphcore.sph.neighbours import hilbert_order, radix_argsort
 from sphcore.workspace import NullWorkspace, Workspace
 
+from test_restart import assert_same_state
+
 QUIET = dict(log=lambda msg: None)
 
 
@@ -42,12 +44,7 @@ def test_workspace_step_equals_allocating_step(individual, density, steps):
     assert a.gas.n < 800   # the removal path ran
     assert a.t == b.t and a.dt_next == b.dt_next
     assert a.ledger == b.ledger
-    fa, fb = dict(a.gas.arrays()), dict(b.gas.arrays())
-    assert set(fa) == set(fb)
-    for key in fa:
-        assert np.array_equal(fa[key], fb[key]), key
-    for key, value in a.bodies.arrays():
-        assert np.array_equal(value, getattr(b.bodies, key)), key
+    assert_same_state(a, b)
 
 
 @pytest.mark.parametrize("individual, steps", [(False, 15), (True, 4)])
