@@ -41,9 +41,9 @@ DEFAULTS = {
         "damping_in": (0.0, float, "width [AU] of the wave-damping zone inside the inner disc edge; 0: none"),
         "damping_out": (0.0, float, "width [AU] of the wave-damping zone inside the outer disc edge; 0: none"),
         "damping_time": (0.1, float, "damping timescale of the zones [local Kepler periods]"),
-        "buffer_in": (0.0, float, "width [AU] of an annulus of held particles inside the inner boundary (the disc "
-                                  "continued on circular orbits, so the boundary is no free edge); 0: none"),
-        "buffer_out": (0.0, float, "width [AU] of the held annulus outside the outer boundary; 0: none"),
+        "buffer": (0.0, float, "width of held annuli beyond both open boundaries (the disc continued on circular "
+                               "orbits, so the boundaries are no free edges), in initial smoothing lengths at the "
+                               "edge (the kernel's support is 2); 0: none"),
     },
     "ring": {
         "r0": (0.04, float, "radius of the initial ring peak R0 [AU]"),
@@ -235,7 +235,7 @@ def _check_physics(cfg):
         _positive(cfg, field)
     for field in ("viscosity.nu", "viscosity.bulk_f", "viscosity.xsph_x", "viscosity.mg_alpha",
                   "viscosity.mg_beta", "viscosity.rav_alpha", "viscosity.rav_beta", "viscosity.rav_eta_crit",
-                  "disc.damping_in", "disc.damping_out", "disc.buffer_in", "disc.buffer_out", "gravity.delta",
+                  "disc.damping_in", "disc.damping_out", "disc.buffer", "gravity.delta",
                   "output.t_ref_radius",
                   "output.profile_r_min", "output.profile_r_max"):
         _positive(cfg, field, allow_zero=True)
@@ -280,11 +280,11 @@ def _check_physics(cfg):
         if d["damping_in"] + d["damping_out"] >= d["r_out"] - d["r_in"]:
             raise ConfigError(f"disc.damping_in: the damping zones ({d['damping_in']} + {d['damping_out']} AU) must be "
                               f"narrower than the disc ({d['r_out'] - d['r_in']:g} AU)")
-        if d["buffer_in"] or d["buffer_out"]:
-            if d["buffer_in"] >= d["r_in"]:
-                raise ConfigError(f"disc.buffer_in: must be < disc.r_in, got {d['buffer_in']} >= {d['r_in']}")
+        if d["buffer"]:
+            if d["buffer"] > 10.0:
+                raise ConfigError(f"disc.buffer: must be <= 10 smoothing lengths, got {d['buffer']}")
             if d["boundary_in"] or d["boundary_out"]:
-                raise ConfigError("disc.buffer_in: the held annuli continue the disc beyond its edges, which must be "
+                raise ConfigError("disc.buffer: the held annuli continue the disc beyond its edges, which must be "
                                   "the open boundaries (disc.boundary_in/out = 0)")
         if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
             raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")

@@ -23,6 +23,7 @@ called (per-pass timing, `benchmarks/step.py`).
 """
 import numpy as np
 
+from .physics.buffers import hold_sigma
 from .physics.eos import isothermal
 from .physics.gravity import body_accelerations, gas_accel_from_bodies
 from .physics.sinks import roche_radii
@@ -81,6 +82,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     rows = None if full else active.view(np.uint8)
     x, y, m = gas.x, gas.y, gas.m
     n = x.size
+    if gas.buffer is not None:   # the held annuli keep their initial Sigma (`physics/buffers.py`)
+        hold_sigma(gas, sigma)
     # the new values of the fields: into their own arrays when every row is new, else into
     # scratch that is merged into them for the active rows
     into = (lambda key: gas.output(key, ws)) if full else (lambda key: ws.array("blk_" + key, n))
@@ -99,6 +102,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
             sigma = sig_new
         else:   # sigma = where(need, sig_new, sigma), in sigma's array (gas.sigma in summation)
             np.copyto(sigma, sig_new, where=need.view(np.bool_))
+        if gas.buffer is not None:   # the held annuli keep their initial Sigma (`physics/buffers.py`)
+            hold_sigma(gas, sigma)
         h_old = h
         h = smoothing_length(m, sigma, params.n_neighbours, params.h_max, gas.output("h", ws))
         cand_walk = cand[0]

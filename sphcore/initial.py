@@ -112,8 +112,22 @@ def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
     return np.sqrt(np.maximum(v_kep2 * (1.0 + h_over_r ** 2 * (dlog_sigma - 1.0)), 0.0))
 
 
+def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer):
+    """(r_lo, r_hi): the disc [r_in, r_out] with `buffer` initial smoothing lengths of the power
+    law added beyond each edge (the held annuli of `disc_particles`; the inner one at most to
+    r_in / 2)."""
+    if buffer <= 0.0:
+        return r_in, r_out
+    sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
+
+    def h_at(r):   # the initial h of the power law (`_assemble`)
+        return 0.5 * np.sqrt(n_neighbours * (disc_mass / n) / (np.pi * sigma0 * r ** -slope))
+
+    return max(r_in - buffer * h_at(r_in), 0.5 * r_in), r_out + buffer * h_at(r_out)
+
+
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
-                   pressure_corrected=False, n_neighbours=100, buffer_in=0.0, buffer_out=0.0):
+                   pressure_corrected=False, n_neighbours=100, buffer=0.0):
     """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (docs/physics.md, initial
     conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
     docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
@@ -125,10 +139,11 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
     Returns a dict of float64 arrays x, y, vx, vy, m, sigma (analytic Sigma at the particle),
     h (initial smoothing length with n_neighbours inside 2h: h = sqrt(N_nb m/(pi Sigma))/2).
 
-    buffer_in, buffer_out > 0 [AU]: the lattice continues the same Sigma over [r_in - buffer_in,
-    r_out + buffer_out] with particles of the same mass, and the dict has "buffer" (uint8, 1
-    outside [r_in, r_out]: the held annuli of `physics/buffers.py`). The disc proper then holds
-    about n particles and disc_mass (to one ring's rounding).
+    buffer > 0: the lattice continues the same Sigma for `buffer` initial smoothing lengths
+    (h of the power law at the edge) beyond r_in and r_out with particles of the same mass (the
+    inner annulus at most to r_in / 2), and the dict has "buffer" (uint8, 1 outside [r_in, r_out]:
+    the held annuli of `physics/buffers.py`). The disc proper then holds n and disc_mass to
+    within one per cent (the rings' rounding at the edges).
     """
     rng = np.random.default_rng(seed)
     sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
@@ -136,14 +151,15 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
     def sig(r):
         return sigma0 * r ** -slope
 
-    lo, hi = r_in - buffer_in, r_out + buffer_out
+    m_each = disc_mass / n
+    lo, hi = buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer)
     n_all = int(n) if lo == r_in and hi == r_out else \
         int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
     r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
     r, phi = _place_rings(r_ring, n_ring, rng)
     v_phi = _v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
-    out = _assemble(r, phi, disc_mass / n, sig(r), v_phi, n_neighbours)
-    if buffer_in > 0.0 or buffer_out > 0.0:
+    out = _assemble(r, phi, m_each, sig(r), v_phi, n_neighbours)
+    if buffer > 0.0:
         out["buffer"] = ((r < r_in) | (r > r_out)).astype(np.uint8)
     return out
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import config as config_mod, units
+from .initial import buffer_extent
 from .physics.viscosity import ViscositySwitches, switches_from_config
 
 
@@ -116,9 +117,14 @@ class RunParams:
         if c["setup"] == "disc":
             d = c["disc"]
             r_in, r_out = d["boundary_in"] or d["r_in"], d["boundary_out"] or d["r_out"]
+            output = _output(c, r_in, r_out)   # profiles, maps: the disc's own range
+            if d["buffer"] > 0.0:   # particles leave where they leave the held annuli (`physics/buffers.py`)
+                r_in, r_out = buffer_extent(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
+                                            c["sph"]["n_neighbours"], d["buffer"])
         else:
             r0 = c["ring"]["r0"]
             r_in, r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
+            output = _output(c, r_in, r_out)
         it = c["integrator"]
         integ = Integrator(courant=it["courant"], force=it["force"], viscous=it["viscous"], safety=it["safety"],
                            body_steps_per_orbit=it["body_steps_per_orbit"],
@@ -135,7 +141,7 @@ class RunParams:
                    n_neighbours=float(c["sph"]["n_neighbours"]),
                    h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
-                   integrator=integ, output=_output(c, r_in, r_out), damping=damping,
+                   integrator=integ, output=output, damping=damping,
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none")
 
 

@@ -67,8 +67,10 @@ class Recorder:
     def profile(self, sim):
         gas, b = sim.gas, sim.bodies
         edges = self.output.r_edges
-        sig = diagnostics.azimuthal_profile(gas.x, gas.y, gas.m, edges, centre=(b.x[0], b.y[0]))
-        sig_sph = diagnostics.azimuthal_profile_sph(gas.x, gas.y, gas.sigma, edges, centre=(b.x[0], b.y[0]))
+        d = gas.disc()   # without the held annuli, if any
+        x, y, m, sigma = (gas.x, gas.y, gas.m, gas.sigma) if d is None else (gas.x[d], gas.y[d], gas.m[d], gas.sigma[d])
+        sig = diagnostics.azimuthal_profile(x, y, m, edges, centre=(b.x[0], b.y[0]))
+        sig_sph = diagnostics.azimuthal_profile_sph(x, y, sigma, edges, centre=(b.x[0], b.y[0]))
         self.profiles["time"].append(sim.t)
         self.profiles["sigma"].append(np.asarray(sig, dtype=np.float64))
         self.profiles["sigma_sph"].append(np.asarray(sig_sph, dtype=np.float64))

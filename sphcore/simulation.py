@@ -84,7 +84,7 @@ class Simulation:
             gas = initial.disc_particles(d["n_particles"], d["r_in"], d["r_out"], d["mass"],
                                          d["sigma_slope"], par.m_star, par.h_over_r, seed=d["seed"],
                                          pressure_corrected=d["pressure_corrected"], n_neighbours=nnb,
-                                         buffer_in=d["buffer_in"], buffer_out=d["buffer_out"])
+                                         buffer=d["buffer"])
         else:
             rg = c["ring"]
             gas = initial.ring_particles(rg["n_particles"], rg["tau0"], rg["x_min"], rg["x_max"],

@@ -208,15 +208,15 @@ def test_iad0_pressure_force_conserves_momentum_and_is_a_gradient():
 
 @pytest.mark.parametrize("individual", [False, True])
 def test_held_annuli_keep_the_edges_and_the_mass_budget(individual):
-    """disc.buffer_in/out: the held annuli stay on their circles (radius to round-off), are never
+    """disc.buffer: the held annuli stay on their circles (radius to round-off), are never
     removed, and the disc's mass budget (disc + lost = initial) closes exactly, with global and
     with individual steps. A 3-8 AU disc of 4,000 particles over 2 orbits with the paper's scheme
-    loses 21 % of its mass through boundaries at its edges and 0.9 % with the annuli (measured,
-    global steps; bound 5 %)."""
+    loses 21 % of its mass through boundaries at its edges and nothing with annuli of 2, 2.5 or
+    3 smoothing lengths (measured, both integrators; bound 5 %)."""
     from sphcore.config import validate
     from sphcore.simulation import Simulation
     user = {"name": "held", "scheme": "paper",
-            "disc": {"n_particles": 4000, "r_in": 3.0, "r_out": 8.0, "buffer_in": 0.5, "buffer_out": 1.0},
+            "disc": {"n_particles": 4000, "r_in": 3.0, "r_out": 8.0, "buffer": 3.0},
             "sph": {"n_neighbours": 60}, "integrator": {"individual": individual},
             "output": {"t_ref_radius": 5.2, "progress_every": 1e9}}
     sim = Simulation.from_config(validate(user), log=lambda m: None)

@@ -1,18 +1,19 @@
-"""Open boundaries that make no edge: held annuli of particles beyond them (`disc.buffer_in`,
-`disc.buffer_out`).
+"""Open boundaries that make no edge: held annuli of particles beyond them (`disc.buffer`).
 
 With the open boundaries at the disc's edges (the paper's set-up) every edge is a free surface:
 it expands into the vacuum at about the sound speed and whatever crosses the boundary is
 removed. A grid code's outflow boundary copies Sigma into ghost cells instead. Here the initial
-lattice continues over [r_in - buffer_in, r_in) and (r_out, r_out + buffer_out] with the same
+lattice continues for `disc.buffer` smoothing lengths beyond r_in and r_out with the same
 Sigma and particle mass, and those particles are held on circular orbits about the star,
 
     r = r_0,  phi = phi_0 + Omega t,  v = r_0 Omega e_phi,  Omega = v_phi(r_0) / r_0,
 
-v_phi the pressure-corrected equilibrium of the power-law disc. They enter the SPH sums of the
-disc particles (density, pressure, viscosity) like any neighbour, so the disc sees a continued
-disc at its boundaries, but they are not integrated, never removed, and not part of the disc's
-mass, records or maps. Disc particles that cross a boundary are removed as before. Both
+v_phi the pressure-corrected equilibrium of the power-law disc, and with their initial
+(power-law) Sigma and h, like the ghost cells of a grid code (a density sum would feel the
+annuli's own outer edges). They enter the SPH sums of the disc particles (density, pressure,
+viscosity) like any neighbour, so the disc sees a continued disc at its boundaries, but they are not integrated, never removed, and not part of the disc's
+mass, records or maps. A disc particle is removed where it leaves the held annuli (the open
+boundaries move to their far sides: r_lo and r_hi of `initial.buffer_extent`). Both
 integrators hold them at every (sub)step. Not conservative: the held particles exchange momentum with the disc without moving (as
 the ghost cells of a grid code do).
 """
@@ -30,6 +31,12 @@ def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
     gas.b_r = np.where(held, r0, 0.0)
     gas.b_omega = np.where(held, omega, 0.0)
     gas.b_phase = np.where(held, np.arctan2(dy, dx) - omega * t, 0.0)
+    gas.b_sigma = np.where(held, gas.sigma, 0.0)
+
+
+def hold_sigma(gas, sigma):
+    """The held particles' Sigma back to their initial values, in sigma (an array of the gas)."""
+    np.copyto(sigma, gas.b_sigma, where=gas.buffer != 0)
 
 
 def hold(gas, bodies, t, vel=()):
@@ -44,6 +51,7 @@ def hold(gas, bodies, t, vel=()):
     vx, vy = bodies.vx[0] - r0 * om * s, bodies.vy[0] + r0 * om * c
     gas.vx[held] = vx
     gas.vy[held] = vy
+    gas.sigma[held] = gas.b_sigma[held]
     for ux, uy in vel:
         ux[held] = vx
         uy[held] = vy
