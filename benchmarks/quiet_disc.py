@@ -219,7 +219,7 @@ def summary(path, rest):
     runs = OrderedDict()
     for line in open(path):
         row = json.loads(line)
-        runs.setdefault((row["name"], row["n0"]), []).append(row)
+        runs.setdefault((row.get("setup", "?"), row["name"], row["n0"]), []).append(row)
     orbits = [float(o) for o in args.orbits.split(",")]
     a0, a1 = (float(v) for v in args.avg.split(","))
     n0, n1 = (float(v) for v in args.nu_avg.split(","))
@@ -236,11 +236,11 @@ def summary(path, rest):
         return row["rms"][idx]
 
 
-    print("| run | N | h/H | h/H eff | " + " | ".join(f"{o:g} orb" for o in orbits) +
+    print("| set-up | run | N | h/H | h/H eff | " + " | ".join(f"{o:g} orb" for o in orbits) +
           f" | alpha_R ({a0:g}-{a1:g}) | nu_eff/nu0 ({n0:g}-{n1:g}) [torque, Reynolds] | mass at " + "/".join(args.mass_at.split(",")) +
           " | mass end | cpu/orbit [s] | status |")
-    print("|" + "---|" * (9 + len(orbits)))
-    for (name, n), rows in runs.items():
+    print("|" + "---|" * (10 + len(orbits)))
+    for (setup, name, n), rows in runs.items():
         by = {round(r["orbit"], 3): r for r in rows}
         cells = []
         for o in orbits:
@@ -263,7 +263,7 @@ def summary(path, rest):
         st = "ok" if last["status"] == "ok" else last["status"][:60]
         masses = "/".join(f"{by[round(float(o), 3)]['mass']:.3f}" if round(float(o), 3) in by else "-"
                           for o in args.mass_at.split(","))
-        print(f"| {name} | {n} | {hh:.2f} | {hhe:.2f} | " + " | ".join(cells) +
+        print(f"| {setup} | {name} | {n} | {hh:.2f} | {hhe:.2f} | " + " | ".join(cells) +
               f" | {aR} | {nus} | {masses} | {last['mass']:.3f} @ {last['orbit']:g} | {cpu:.1f} | {st} |")
 
 
