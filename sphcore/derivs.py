@@ -68,8 +68,10 @@ def force_options(params, gradv, tinv):
     None is M4), the linearly exact velocity gradient for the reconstructed-jump viscosity, the
     nu of the pairwise shear form, the inverse moment matrices of the IAD0 pressure gradient
     (None: off)."""
-    return {"wendland": True if params.wendland else None, "gradv": gradv if params.visc.rav else None,
-            "pair_nu": params.nu if params.visc.pairwise else None, "tinv": tinv if params.iad else None}
+    visc = params.visc
+    return {"wendland": True if params.wendland else None, "gradv": gradv if visc.rav else None,
+            "pair_nu": params.nu if visc.pairwise else None, "tinv": tinv if params.iad else None,
+            "rav_eta_crit": visc.rav_eta_crit if visc.rav and visc.rav_eta_crit > 0.0 else None}
 
 
 def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):

@@ -36,7 +36,7 @@ def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj
         limiter 1, van Leer:  phi = max(0, min(1, 4 A / (1 + A)^2))
         limiter 2, minmod:    phi = max(0, min(A, 1/A))
         limiter 0:            phi = 1
-    and, if eta_crit > 0, phi *= exp(-((eta - eta_crit)/0.2)^2) for
+    and, if eta_crit is not None (a compile-time choice), phi *= exp(-((eta - eta_crit)/0.2)^2) for
     eta = r_ij/h_ij < eta_crit (Rosswog 2015: close pairs see the full jump). Then the
     Monaghan-Gingold form
         mu_ij = h_ij v_ij^R . r_ij / (r_ij^2 + 0.01 h_ij^2)  if v_ij^R . r_ij < 0 (and r < 2 h_ij), else 0
@@ -63,7 +63,7 @@ def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj
     phi = num / max(den, 1e-300)
     phi = phi if prod > 0.0 else 0.0
     phi = min(phi, 1.0) if limiter != 0 else 1.0
-    if eta_crit > 0.0:
+    if eta_crit is not None:
         e = (min(q, eta_crit) - eta_crit) / 0.2
         phi *= math.exp(-e * e)
     vrx = dvx - 0.5 * phi * (gix + gjx)
@@ -347,7 +347,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None,
-               wendland=None, gradv=None, pair_nu=None, tinv=None):
+               wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
     visc: the `physics.viscosity.ViscositySwitches` record. out = (ax, ay, vsig, scratch): the
@@ -358,7 +358,8 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
     (`rav_pair`; Rosswog 2015 MNRAS 448, 3628, sect. 2.3; Frontiere, Raskin & Owen 2017) to the
     pair coefficient of the main loop (no second loop), gradv = the linearly exact velocity
     gradient (`corrected_gradient`), with visc.rav_alpha, rav_beta, rav_limiter (0 none, 1 van
-    Leer, 2 minmod) and rav_eta_crit (0: off).
+    Leer, 2 minmod) and rav_eta_crit (None: off; visc.rav_eta_crit > 0 passed here, so that the
+    fade is a compile-time choice and the loop stays vectorised without it).
 
     pair_nu, if given (a float nu): a central pairwise shear viscosity in place of Flebbe's
     stress (Monaghan 2005, Rep. Prog. Phys. 68, 1703, sect. 5.2; Espanol & Revenga 2003;
@@ -384,7 +385,6 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
     rav_alpha = visc.rav_alpha
     rav_beta = visc.rav_beta
     rav_limiter = visc.rav_limiter
-    rav_eta_crit = visc.rav_eta_crit
     n = x.size
     n_leaf = cstart.size - 1
     if out is None:

@@ -1,0 +1,67 @@
+"""CPU per particle-step of the method variants, alternated step by step in one process.
+
+    NUMBA_NUM_THREADS=1 python benchmarks/scheme_cost.py [--n 36000] [--steps 20]
+        [--variants paper,quiet,quiet_buffer]
+
+The planet-free reference disc (1-10 AU, 0.01 Msun, nu0, H/r 0.05, 100 neighbours) under each
+variant; two untimed steps, then --steps timed steps, the variants taking turns so that they see
+the same machine load. Prints CPU microseconds per particle-step and the ratio to the first
+variant (the numbers of docs/stability.md, "A quiet disc"). Steps per orbit differ between
+variants too (the held annuli keep particles at the inner edge, where the step is shortest);
+this measures the cost of one step only.
+"""
+import argparse
+import time
+
+VARIANTS = {
+    "paper": {"scheme": "paper"},
+    "quiet": {"scheme": "quiet"},
+    "quiet_buffer": {"scheme": "quiet", "disc": {"buffer": 2.5}},
+    "quiet_c4": {"scheme": "quiet", "sph": {"kernel": "wendland_c4", "n_neighbours": 149}},
+    "quiet_iad0": {"scheme": "quiet", "sph": {"gradient": "iad0"}},
+}
+
+
+def config(n, change):
+    from sphcore.config import validate
+    cfg = {"name": "scheme_cost", "disc": {"n_particles": n, "r_in": 1.0, "r_out": 10.0, "mass": 0.01},
+           "sph": {"n_neighbours": 100}, "output": {"t_ref_radius": 5.2, "checkpoint_every": 1e9, "progress_every": 1e9}}
+    for key, value in change.items():
+        if isinstance(value, dict):
+            cfg.setdefault(key, {}).update(value)
+        else:
+            cfg[key] = value
+    return validate(cfg)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=36000)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--variants", default="paper,quiet,quiet_buffer")
+    a = ap.parse_args()
+    from sphcore.simulation import Simulation
+    names = a.variants.split(",")
+    sims = {}
+    for name in names:
+        sims[name] = Simulation.from_config(config(a.n, VARIANTS[name]), log=lambda m: None)
+        for _ in range(2):
+            sims[name].step()
+    cpu = dict.fromkeys(names, 0.0)
+    updates = dict.fromkeys(names, 0)
+    for _ in range(a.steps):
+        for name, sim in sims.items():
+            n = sim.gas.n
+            c0 = time.process_time()
+            sim.step()
+            cpu[name] += time.process_time() - c0
+            updates[name] += n
+    first = names[0]
+    for name in names:
+        per = 1e6 * cpu[name] / updates[name]
+        ref = 1e6 * cpu[first] / updates[first]
+        print(f"{name}: {per:.2f} us per particle-step (N = {sims[name].gas.n}), ratio to {first} {per / ref:.2f}")
+
+
+if __name__ == "__main__":
+    main()
