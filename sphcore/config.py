@@ -119,12 +119,13 @@ DEFAULTS = {
 # The method presets: what `scheme` sets before the parameter file's own values (which win).
 # paper: the paper's scheme exactly (M4, Flebbe shear stress, bulk viscosity + XSPH, open edges,
 # v_phi as given). quiet: the same plus the artificial viscosity on reconstructed velocity jumps,
-# wave-damping zones inside the disc edges and an equilibrium start (docs/stability.md, "A quiet
-# disc": the variant that came closest to a quiet disc, at 1.3x the cost per particle-step).
+# wave-damping zones inside the disc edges, an equilibrium start and held annuli of 2.5 h beyond
+# the open boundaries (docs/stability.md, "A quiet disc": the variant that came closest to a
+# quiet disc, at 1.3x the cost per particle-step).
 SCHEMES = {
     "paper": {},
     "quiet": {"viscosity": {"rav": True},
-              "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned"}},
+              "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
 }
 
 PLANET_DEFAULTS = {
@@ -331,6 +332,10 @@ def _with_scheme(user: dict) -> dict:
             out[key] = {**out[key], **value}
         else:
             out[key] = value
+    disc = user.get("disc")
+    if isinstance(disc, dict) and (disc.get("boundary_in") or disc.get("boundary_out")) and "buffer" not in disc \
+            and isinstance(out.get("disc"), dict):
+        out["disc"].pop("buffer", None)   # held annuli continue the disc at its edges: not with boundaries elsewhere
     return out
 
 

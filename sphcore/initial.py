@@ -142,8 +142,9 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
     buffer > 0: the lattice continues the same Sigma for `buffer` initial smoothing lengths
     (h of the power law at the edge) beyond r_in and r_out with particles of the same mass (the
     inner annulus at most to r_in / 2), and the dict has "buffer" (uint8, 1 outside [r_in, r_out]:
-    the held annuli of `physics/buffers.py`). The disc proper then holds n and disc_mass to
-    within one per cent (the rings' rounding at the edges).
+    the held annuli of `physics/buffers.py`). The disc proper then holds n particles and
+    disc_mass up to the rings that straddle its edges (+0.2 % at n = 36,000 and 100 neighbours,
+    +4.6 % at 1,000 and 40).
     """
     rng = np.random.default_rng(seed)
     sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)

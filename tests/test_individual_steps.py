@@ -34,6 +34,14 @@ def by_pid(sim, key):
 
 
 # ---------------------------------------------------------------------------------- rung helpers
+def test_infinite_limits_do_not_stretch_the_cycle():
+    # the held annuli set no limit (dt = inf): the cycle still fits the finite limits
+    rng = np.random.default_rng(2)
+    dt = 10.0 ** rng.uniform(-3, -1, 1000)
+    with_held = np.concatenate([dt, np.full(300, np.inf)])
+    assert choose_dt_max(with_held, 8) <= dt.max()
+
+
 def test_rungs_fit_the_limits():
     rng = np.random.default_rng(1)
     dt = 10.0 ** rng.uniform(-3, 0, 1000)
@@ -65,11 +73,12 @@ def test_global_stepping_is_the_default_and_unchanged():
     cfg = validate(USER)
     assert cfg["integrator"]["individual"] is False
     sim = Simulation.from_config(cfg, **QUIET)
+    n_initial = sim.gas.n   # the disc's particles and the held annuli's (the default scheme has them)
     for _ in range(5):
         sim.step()
     assert sim.gas.rung is None and "gas_rung" not in sim.to_dataset()
     # one update per particle and step: between 5 x the final and 5 x the initial count
-    assert 5 * sim.gas.n <= sim.counters.updates <= 5 * 1000 and sim.counters.evaluations == 5
+    assert 5 * sim.gas.n <= sim.counters.updates <= 5 * n_initial and sim.counters.evaluations == 5
 
 
 def test_single_level_equals_global_stepping_bitwise():

@@ -97,11 +97,13 @@ def test_run_has_something_to_restore(one_go):
     sim, path = one_go
     ds = io.read_verified(path)
     # the comparison below is only meaningful if the run evolved: many steps, records,
-    # accretion events and particles lost through the boundaries
+    # accretion events and particles removed (the default scheme's held annuli beyond the
+    # boundaries keep the edges from draining in 0.4 orbits, so the removals are accretions)
     assert sim.step_count > 30
     assert ds.sizes["record"] >= int(T / 0.02)
     assert ds.sizes["event"] > 0 and ds.sizes["map"] == 2
-    assert ds.sizes["particle"] < 1000
+    assert ds.sizes["particle"] < Simulation.from_config(validate(USER), **QUIET).gas.n
+    assert "gas_buffer" in ds   # the held annuli are part of the restart state
 
 
 def test_restart_is_bitwise_identical(one_go, tmp_path):

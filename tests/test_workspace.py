@@ -19,8 +19,10 @@ QUIET = dict(log=lambda msg: None)
 
 def _user(n=800, individual=False, **sph):
     # a fixed Jupiter at 5.2 AU in a 2-9 AU disc: particles are accreted and leave through the
-    # open boundaries from the first steps on
-    return {"name": "ws", "disc": {"n_particles": n, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3},
+    # open boundaries from the first steps on (without held annuli beyond them, which keep the
+    # edges from expanding: the removal path is what these tests exercise)
+    return {"name": "ws", "disc": {"n_particles": n, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 3,
+                                   "buffer": 0.0},
             "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}],
             "sph": {"n_neighbours": 40, **sph}, "output": {"progress_every": 1.0e9},
             "integrator": {"individual": individual, "max_levels": 6}}

@@ -88,8 +88,10 @@ def choose_dt_max(dt, max_levels, tries=8, ws=None):
     minimises the updates per unit time sum_i 2^k_i / dt_max (so the rungs fit the actual spread
     of dt instead of a power of two of the largest one). dt_max <= 2^max_levels min dt: every
     particle fits in max_levels rungs at the start of the cycle. ws: a Workspace for the
-    temporaries (`rungs_for`)."""
-    lo, hi = float(dt.min()), float(dt.max())
+    temporaries (`rungs_for`). Infinite limits (the held annuli's, `common.particle_limits`) do
+    not count towards max dt: they would stretch the cycle to 2^max_levels min dt."""
+    lo = float(dt.min())
+    hi = float(np.max(dt, where=np.isfinite(dt), initial=lo))
     top = min(hi, math.ldexp(lo, max_levels))
     best, best_rate = top, np.inf
     for j in range(tries):
