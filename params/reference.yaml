@@ -6,7 +6,8 @@
 # Every run of the study is this model plus the changes in params/runs.yaml, then the
 # resolution profile's changes (params/profiles/<profile>.yaml) on top.
 # The method: the project's default `scheme: quiet` (the paper's terms plus the reconstructed-jump
-# viscosity, damping zones at the disc edges and an equilibrium start; docs/stability.md). For
+# viscosity, damping zones at the disc edges, an equilibrium start and held annuli beyond the open
+# boundaries; docs/stability.md). For
 # the paper's exact method set `scheme: paper` here (the viscous-ring runs of the appendix do).
 name: reference
 setup: disc

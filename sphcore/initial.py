@@ -112,16 +112,22 @@ def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
     return np.sqrt(np.maximum(v_kep2 * (1.0 + h_over_r ** 2 * (dlog_sigma - 1.0)), 0.0))
 
 
+def initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours):
+    """The initial smoothing length of the power-law disc at radius r (`_assemble`): n_neighbours
+    particles of mass disc_mass / n inside 2h, h = sqrt(N_nb m / (pi Sigma(r))) / 2."""
+    sigma = power_law_sigma0(disc_mass, r_in, r_out, slope) * r ** -slope
+    return 0.5 * np.sqrt(n_neighbours * (disc_mass / n) / (np.pi * sigma))
+
+
 def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer):
     """(r_lo, r_hi): the disc [r_in, r_out] with `buffer` initial smoothing lengths of the power
     law added beyond each edge (the held annuli of `disc_particles`; the inner one at most to
     r_in / 2)."""
     if buffer <= 0.0:
         return r_in, r_out
-    sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
 
-    def h_at(r):   # the initial h of the power law (`_assemble`)
-        return 0.5 * np.sqrt(n_neighbours * (disc_mass / n) / (np.pi * sigma0 * r ** -slope))
+    def h_at(r):
+        return initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours)
 
     return max(r_in - buffer * h_at(r_in), 0.5 * r_in), r_out + buffer * h_at(r_out)
 

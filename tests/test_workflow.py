@@ -228,6 +228,12 @@ def test_tiny_profile_end_to_end(tmp_path):
     assert len(set(pngs.values())) == len(FIGS)     # 14 different figures (fig8 and fig9 read the same run)
     md = (wd / "results/summary.md").read_text()
     assert "Profile `tiny`" in md and "4.27" in md and "0.18; 0.1" in md
+    # every run's resolution: h/H at 5.2 AU a positive number for each disc run, '-' for the rings
+    res = re.findall(r"^\| (\w[\w.]*) \| (quiet|paper) \| ([^|]+?) \| \d+ \| \d+ \| ([^|]+?) \|", md, re.M)
+    assert len(res) == 13, md[-3000:]   # 5 gap runs, 2 migration, 2 two-planet, 4 rings
+    discs = [r for r in res if r[2] != "ring"]
+    assert len(discs) == 9 and all(float(r[3]) > 0 and r[1] == "quiet" for r in discs)
+    assert all(r[3] == "-" and r[1] == "paper" for r in res if r[2] == "ring")
     line = re.search(r"^(\d+) of (\d+) bands pass \((\d+) n\.a\.\)$", md, re.M)
     assert line, md[:2000]
     with open(wd / "results/summary.csv", newline="") as fh:

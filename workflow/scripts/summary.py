@@ -14,8 +14,11 @@ import plotlib  # noqa: E402
 import verdicts as vd  # noqa: E402
 import xarray as xr  # noqa: E402
 
+import yaml  # noqa: E402
+
 from sphcore import analytic as an  # noqa: E402
 from sphcore import units  # noqa: E402
+from sphcore.initial import initial_h  # noqa: E402
 
 sm = snakemake  # noqa: F821
 P = sm.params
@@ -321,3 +324,19 @@ with open(sm.output.md, "w") as fh:
     for r in rows:
         fh.write("| " + " | ".join(cell(r[k]) for k in ("figure", "quantity", "band", "paper", "this_run", "verdict",
                                                         "run", "note")) + " |\n")
+    fh.write("\n## Resolution of each run\n\nh/H at 5.2 AU: the initial smoothing length of the power-law "
+             "disc there over the scale height (sphcore.initial.initial_h); the ring runs have no disc.\n\n"
+             "| run | scheme | disc | particles | neighbours | h/H at 5.2 AU | timesteps | steps |\n"
+             "| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    for name, ds in D.items():
+        c = yaml.safe_load(ds.attrs["config"])
+        d, nb = c["disc"], c["sph"]["n_neighbours"]
+        steps = "individual" if c["integrator"]["individual"] else "global"
+        if c.get("setup", "disc") == "ring":
+            fh.write(f"| {name} | {c.get('scheme', '?')} | ring | {c['ring']['n_particles']} | {nb} | - | {steps} | "
+                     f"{ds.attrs.get('steps', '?')} |\n")
+            continue
+        h = initial_h(5.2, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nb)
+        h_over_H = h / (c["eos"]["h_over_r"] * 5.2)
+        fh.write(f"| {name} | {c.get('scheme', '?')} | {d['r_in']:g}-{d['r_out']:g} AU | {d['n_particles']} | {nb} | "
+                 f"{h_over_H:.2f} | {steps} | {ds.attrs.get('steps', '?')} |\n")
