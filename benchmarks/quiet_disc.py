@@ -30,7 +30,8 @@ Every sample (every `--every` orbits) records:
              nu_eff = F / (3 pi Sigma(R) R^2 Omega_K(R)), Sigma(R) = M(|r - R| < dR/2) / (2 pi R dR);
            nu_torque and nu_reyn are the two parts. (The torque includes pressure, viscosity, AV;
            XSPH moves particles but exerts no force, so its transport is not in T.)
-  mass     disc mass / initial, lost_in / lost_out (fractions);
+  mass     disc mass between the disc's boundaries / initial, lost_in / lost_out (fractions: removed, or
+           beyond a boundary in a held annulus); mass_integrated: all disc particles / initial;
   p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
   lz       total gas angular momentum, lz_lost: that carried off through the boundaries is not
            tracked by the code, so lz is compared only while nothing is removed;
@@ -172,9 +173,12 @@ def main():
     out = open(args.out, "a")
 
     def emit(orbit, status="ok"):
+        # the disc between its boundaries; lost: removed, or beyond a boundary in a held annulus
+        disc, beyond_in, beyond_out = sim.mass_split()
         row = {"name": args.name, "setup": args.setup, "n0": args.n, "variant": change, "orbit": orbit,
-               "status": status, "n": int(sim.gas.n), "mass": sim.gas.disc_mass() / m0,
-               "lost_in": sim.ledger.lost_inner / m0, "lost_out": sim.ledger.lost_outer / m0, "steps": sim.step_count,
+               "status": status, "n": int(sim.gas.n), "mass": disc / m0, "mass_integrated": sim.gas.disc_mass() / m0,
+               "lost_in": (sim.ledger.lost_inner + beyond_in) / m0, "lost_out": (sim.ledger.lost_outer + beyond_out) / m0,
+               "steps": sim.step_count,
                "cpu": time.process_time() - cpu0, "wall": time.time() - wall0}
         row.update(measure(sim, args.setup, cfg["eos"]["h_over_r"]))
         row["hH_eff"] = row["hH"] * sig_ratio

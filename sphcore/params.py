@@ -83,8 +83,10 @@ class RunParams:
     delta: float             # softening of the gas force on a free planet [AU]
     planets: tuple           # PlanetParams, one per planet
     feels_gas: np.ndarray    # per body (star first): integrated, feels the gas (read-only)
-    r_in: float              # open boundaries [AU]
+    r_in: float              # open boundaries [AU]: where particles are removed
     r_out: float
+    edge_in: float           # where the disc's mass counts as lost [AU]: r_in, r_out, or with held
+    edge_out: float          # annuli (disc.buffer) the boundaries on their disc side
     integrator: Integrator
     output: Output
     damping: Damping | None  # wave-damping zones (disc only)
@@ -117,6 +119,7 @@ class RunParams:
         if c["setup"] == "disc":
             d = c["disc"]
             r_in, r_out = d["boundary_in"] or d["r_in"], d["boundary_out"] or d["r_out"]
+            edge_in, edge_out = r_in, r_out
             output = _output(c, r_in, r_out)   # profiles, maps: the disc's own range
             if d["buffer"] > 0.0:   # particles leave where they leave the held annuli (`physics/buffers.py`)
                 r_in, r_out = buffer_extent(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
@@ -124,6 +127,7 @@ class RunParams:
         else:
             r0 = c["ring"]["r0"]
             r_in, r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
+            edge_in, edge_out = r_in, r_out
             output = _output(c, r_in, r_out)
         it = c["integrator"]
         integ = Integrator(courant=it["courant"], force=it["force"], viscous=it["viscous"], safety=it["safety"],
@@ -141,7 +145,7 @@ class RunParams:
                    n_neighbours=float(c["sph"]["n_neighbours"]),
                    h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
-                   integrator=integ, output=output, damping=damping,
+                   edge_in=edge_in, edge_out=edge_out, integrator=integ, output=output, damping=damping,
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none")
 
 

@@ -2,7 +2,8 @@
 
 `Recorder.due(sim)` takes every output whose time has come (several if a step jumped over
 more than one): a record (planet positions, velocities, masses, osculating a and e relative to
-the star, the star's position, accreted masses, disc mass, mass lost per boundary, total angular momentum, particle
+the star, the star's position, accreted masses, disc mass between the boundaries, mass lost
+per boundary (removed, or beyond the boundary in a held annulus), total angular momentum, particle
 number, timestep) every output.record_every; an azimuthal Sigma(r) profile (mass in annuli, and
 the mean particle Sigma) every output.profile_every; a kernel-interpolated Sigma map at each of
 output.map_times. The restart file stores all of it (`checkpoint.py`).
@@ -49,9 +50,10 @@ class Recorder:
         r["a"].append(a)
         r["e"].append(e)
         r["accreted"].append(b.accreted[1:].copy())
-        r["disc_mass"].append(gas.disc_mass())
-        r["lost_inner"].append(sim.ledger.lost_inner)
-        r["lost_outer"].append(sim.ledger.lost_outer)
+        disc, beyond_in, beyond_out = sim.mass_split()   # the disc between its boundaries
+        r["disc_mass"].append(disc)
+        r["lost_inner"].append(sim.ledger.lost_inner + beyond_in)
+        r["lost_outer"].append(sim.ledger.lost_outer + beyond_out)
         d = gas.disc()   # without the held annuli, if any
         if d is None:
             r["lz"].append(diagnostics.angular_momentum(gas.x, gas.y, gas.vx, gas.vy, gas.m, b.x, b.y, b.vx, b.vy, b.m))

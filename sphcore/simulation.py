@@ -196,6 +196,11 @@ class Simulation:
         """Eggleton Roche radius of each body (0 for the star), eq. 24."""
         return sinks.roche_radii(self.params, self.bodies)
 
+    def mass_split(self):
+        """(disc, beyond_in, beyond_out): the gas mass between the disc's boundaries and beyond
+        them on its way through the held annuli (`physics.sinks.mass_split`)."""
+        return sinks.mass_split(self.params, self.gas, self.bodies)
+
     def elements(self):
         """Osculating (a, e) of each planet relative to the star."""
         return self.bodies.elements()

@@ -211,8 +211,9 @@ def test_held_annuli_keep_the_edges_and_the_mass_budget(individual):
     """disc.buffer: the held annuli stay on their circles (radius to round-off), are never
     removed, and the disc's mass budget (disc + lost = initial) closes exactly, with global and
     with individual steps. A 3-8 AU disc of 4,000 particles over 2 orbits with the paper's scheme
-    loses 21 % of its mass through boundaries at its edges and nothing with annuli of 2, 2.5 or
-    3 smoothing lengths (measured, both integrators; bound 5 %)."""
+    loses 21 % of its mass through boundaries at its edges; with annuli of 2, 2.5 or 3 smoothing
+    lengths 0.990-1.000 of it stays between the edges (the rest is beyond them, in the annuli,
+    and counts as lost in the records; measured, both integrators; bound 0.95)."""
     from sphcore.config import validate
     from sphcore.simulation import Simulation
     user = {"name": "held", "scheme": "paper",
@@ -230,4 +231,9 @@ def test_held_annuli_keep_the_edges_and_the_mass_budget(individual):
     assert np.max(np.abs(np.sort(np.hypot(g.x[held], g.y[held])) - r0)) < 1e-12
     m = g.disc_mass()
     assert m + sim.ledger.lost_inner + sim.ledger.lost_outer == pytest.approx(sim.mass_initial, rel=1e-13)
-    assert m > 0.95 * sim.mass_initial
+    between, beyond_in, beyond_out = sim.mass_split()
+    assert between + beyond_in + beyond_out == pytest.approx(m, rel=1e-13)
+    assert between > 0.95 * sim.mass_initial
+    rec = sim.recorder.records   # the records count what is beyond the edges as lost
+    assert rec["disc_mass"][-1] + rec["lost_inner"][-1] + rec["lost_outer"][-1] == pytest.approx(sim.mass_initial,
+                                                                                                 rel=1e-13)

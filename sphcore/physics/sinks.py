@@ -8,6 +8,9 @@
   every accreted mass is recorded with its time (`Ledger.events`).
 - Open boundaries: particles inside r_in or outside r_out (distance to the star) are removed,
   their mass recorded per boundary, so that disc + accreted + lost = initial to round-off.
+  With held annuli beyond the boundaries (`buffers.py`) a particle is removed at their far
+  side, but its mass counts as lost once it has crossed the boundary on the disc's side
+  (`mass_split`): the records' disc mass is what lies between the disc's boundaries.
 """
 import math
 
@@ -27,6 +30,20 @@ def roche_radii(params, bodies):
         sep = math.hypot(bodies.x[k] - bodies.x[0], bodies.y[k] - bodies.y[0])
         out[k] = eggleton_roche_radius(m_p / bodies.m[0], sep)
     return out
+
+
+def mass_split(params, gas, bodies):
+    """(disc, beyond_in, beyond_out): the mass of the integrated particles between the disc's
+    boundaries params.edge_in and edge_out (distance to the star), and inside / outside them
+    (the particles on their way through the held annuli, not yet removed; 0 without annuli)."""
+    d = gas.disc()
+    if d is None:
+        return gas.disc_mass(), 0.0, 0.0
+    r2 = (gas.x - bodies.x[0]) ** 2 + (gas.y - bodies.y[0]) ** 2
+    m = np.where(d, gas.m, 0.0)
+    beyond_in = float(m[r2 < params.edge_in ** 2].sum())
+    beyond_out = float(m[r2 > params.edge_out ** 2].sum())
+    return float(m.sum()) - beyond_in - beyond_out, beyond_in, beyond_out
 
 
 def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_removal=()):
