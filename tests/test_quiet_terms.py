@@ -234,6 +234,7 @@ def test_held_annuli_keep_the_edges_and_the_mass_budget(individual):
     between, beyond_in, beyond_out = sim.mass_split()
     assert between + beyond_in + beyond_out == pytest.approx(m, rel=1e-13)
     assert between > 0.95 * sim.mass_initial
+    sim.recorder.record(sim)
     rec = sim.recorder.records   # the records count what is beyond the edges as lost
     assert rec["disc_mass"][-1] + rec["lost_inner"][-1] + rec["lost_outer"][-1] == pytest.approx(sim.mass_initial,
                                                                                                  rel=1e-13)
