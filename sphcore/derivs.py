@@ -16,7 +16,9 @@ It writes gas.h (and gas.sigma with summation) and the derivative fields gas.ax,
 xsph_x, xsph_y, and returns a `Derivs` with the rest. With `active` (a bool mask: individual
 steps), forces are computed for the active rows only, and Sigma, h, the divergence, the stress
 and the pressure for the rows an active particle needs (its neighbours, `needed_rows_box`);
-the derivative fields change on the active rows only.
+the derivative fields change on the active rows only. Held particles (`physics/buffers.py`) enter
+every sum as neighbours, but their own force row is not evaluated (their hydrodynamic
+acceleration is 0: they follow their orbits).
 
 `timer`: None, or a callable timer(name, f, *args, **kwargs) through which every pass is
 called (per-pass timing, `benchmarks/step.py`).
@@ -141,9 +143,18 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         tau[:] = 0.0
     gradv = corrected_gradient(vgrad, cmat, ws.array("gradv", 4 * n).reshape(4, n)) if visc.rav else None
     tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
+    force_rows = rows
+    if gas.buffer is not None:   # the held annuli need no force of their own (`physics/buffers.py`)
+        force_rows = np.less(gas.buffer, 1, out=ws.array("force_rows", n, dtype=np.uint8))
+        if rows is not None:
+            np.logical_and(force_rows, rows, out=force_rows)
     ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb, visc,
-                         rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
-                                    ws.array("force_scratch", 5 * n).reshape(5, n)), **force_options(params, gradv, tinv))
+                         force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
+                                          ws.array("force_scratch", 5 * n).reshape(5, n)),
+                         **force_options(params, gradv, tinv))
+    if gas.buffer is not None:   # their rows were not evaluated: no hydrodynamic acceleration
+        zero_unless(force_rows, ax)
+        zero_unless(force_rows, ay)
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
     timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)

@@ -154,8 +154,10 @@ class Simulation:
         """disc.equilibrium_start: v_r = 0 and v_phi^2 = -r a_r from the evaluation just made
         (`initial.equilibrium_vphi`), then a new evaluation with these velocities."""
         g, b, d = self.gas, self.bodies, self.cfg["disc"]
-        n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(g.h)))))
-        vphi = initial.equilibrium_vphi(g.x, g.y, g.ax, g.ay, g.m, b.x[0], b.y[0], d["equilibrium_start"],
+        own = g.disc()   # the bins average the disc's own particles, not the held annuli
+        weights = g.m if own is None else np.where(own, g.m, 0.0)
+        n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(g.h if own is None else g.h[own])))))
+        vphi = initial.equilibrium_vphi(g.x, g.y, g.ax, g.ay, weights, b.x[0], b.y[0], d["equilibrium_start"],
                                         d["r_in"], d["r_out"], n_bins)
         dx, dy = g.x - b.x[0], g.y - b.y[0]
         r = np.hypot(dx, dy)

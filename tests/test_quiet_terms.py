@@ -238,3 +238,26 @@ def test_held_annuli_keep_the_edges_and_the_mass_budget(individual):
     rec = sim.recorder.records   # the records count what is beyond the edges as lost
     assert rec["disc_mass"][-1] + rec["lost_inner"][-1] + rec["lost_outer"][-1] == pytest.approx(sim.mass_initial,
                                                                                                  rel=1e-13)
+
+
+def test_held_particles_feel_only_gravity():
+    """The held annuli's own force rows are not evaluated (they follow their orbits): their
+    acceleration is the star's and the planet's gravity alone, while the disc particles next to
+    them feel the disc continued across its edges: their hydrodynamic force is that of an
+    interior particle, a median 0.5 % of gravity (measured; 5.7 % at a free edge, without the
+    annuli; bound 2 %)."""
+    from sphcore.config import validate
+    from sphcore.physics.gravity import gas_accel_from_bodies
+    from sphcore.simulation import Simulation
+    user = {"name": "held", "disc": {"n_particles": 3000, "r_in": 3.0, "r_out": 8.0, "buffer": 2.5},
+            "sph": {"n_neighbours": 50}, "output": {"t_ref_radius": 5.2, "progress_every": 1e9}}
+    sim = Simulation.from_config(validate(user), log=lambda m: None)
+    g, b, d = sim.gas, sim.bodies, sim.derivs
+    gx, gy = np.zeros(g.n), np.zeros(g.n)
+    gas_accel_from_bodies(g.x, g.y, b.x, b.y, b.m, d.eps2, gx, gy)
+    held = g.buffer != 0
+    assert np.array_equal(g.ax[held], gx[held]) and np.array_equal(g.ay[held], gy[held])
+    r = np.hypot(g.x - b.x[0], g.y - b.y[0])
+    edge = ~held & ((r < 3.0 + 0.1) | (r > 8.0 - 0.2))
+    hydro = np.hypot(g.ax[edge] - gx[edge], g.ay[edge] - gy[edge])
+    assert edge.sum() > 50 and np.median(hydro / np.hypot(gx[edge], gy[edge])) < 0.02
