@@ -11,6 +11,8 @@ import math
 import signal
 import time as wallclock
 
+import numpy as np
+
 from . import checkpoint
 
 
@@ -60,7 +62,8 @@ def run(sim, until, out_dir, keep=3):
 
 
 def progress(sim, wall, steps, t0, t_end):
-    """One progress line: time reached, step, dt, N, speed and the estimated time left."""
+    """One progress line: time reached, step, dt, N (the disc's particles, and the held annuli's),
+    speed and the estimated time left."""
     out = sim.params.output
     u = out.time_unit
     rate = steps / wall if wall > 0 else 0.0
@@ -68,5 +71,8 @@ def progress(sim, wall, steps, t0, t_end):
     eta = max(wall * (1 - frac) / frac, 0.0) if frac > 0 else float("nan")
     eta_s = f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}" if math.isfinite(eta) else "?"
     n = sim.gas.n
+    own = sim.gas.disc()
+    held = "" if own is None else f" (+{n - int(np.count_nonzero(own))} held)"
     sim.log(f"t = {sim.t / u:.4g}/{t_end / u:.4g} {out.time_unit_name}  step {sim.step_count}  "
-            f"dt = {sim.dt_next / u:.3g}  N = {n}  {rate:.1f} steps/s  {rate * n:.3g} particle-steps/s  ETA {eta_s}")
+            f"dt = {sim.dt_next / u:.3g}  N = {n if own is None else int(np.count_nonzero(own))}{held}  "
+            f"{rate:.1f} steps/s  {rate * n:.3g} particle-steps/s  ETA {eta_s}")
