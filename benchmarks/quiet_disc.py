@@ -29,7 +29,10 @@ Every sample (every `--every` orbits) records:
                     only (the last evaluation's a minus the star's pull, `gas_accel_from_bodies`),
              nu_eff = F / (3 pi Sigma(R) R^2 Omega_K(R)), Sigma(R) = M(|r - R| < dR/2) / (2 pi R dR);
            nu_torque and nu_reyn are the two parts. (The torque includes pressure, viscosity, AV;
-           XSPH moves particles but exerts no force, so its transport is not in T.)
+           XSPH moves particles but exerts no force, so its transport is not in T.) With held
+           annuli T is NaN: their own force rows are not evaluated, so the pull of the inner
+           annulus on the disc's edge does not cancel in the sum (the annuli rows of
+           docs/stability.md were measured while those rows were still evaluated);
   mass     disc mass between the disc's boundaries / initial, lost_in / lost_out (fractions: removed, or
            beyond a boundary in a held annulus); mass_integrated: all disc particles / initial;
   p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
@@ -125,6 +128,12 @@ def measure(sim, setup, h_over_r):
     gas_accel_from_bodies(g.x, g.y, b.x, b.y, b.m, sim.derivs.eps2, gx, gy)
     ahx, ahy = g.ax - gx, g.ay - gy
     torque = m * (x * ahy - y * ahx)
+    # The torque of the particles outside R on those inside R is the sum over the particles
+    # inside R only if the pair forces inside R cancel. The held annuli's own force rows are not
+    # evaluated, so the pull of the inner annulus on the disc's edge would not cancel: with held
+    # particles the torque part of nu_eff is not measured (NaN).
+    if g.buffer is not None:
+        torque = np.full_like(torque, np.nan)
     nu_t, nu_r = [], []
     dR = 0.2
     for R in radii:
