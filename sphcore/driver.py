@@ -11,8 +11,6 @@ import math
 import signal
 import time as wallclock
 
-import numpy as np
-
 from . import checkpoint
 
 
@@ -70,9 +68,8 @@ def progress(sim, wall, steps, t0, t_end):
     frac = (sim.t - t0) / max(t_end - t0, 1e-300)
     eta = max(wall * (1 - frac) / frac, 0.0) if frac > 0 else float("nan")
     eta_s = f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}" if math.isfinite(eta) else "?"
-    n = sim.gas.n
-    own = sim.gas.disc()
-    held = "" if own is None else f" (+{n - int(np.count_nonzero(own))} held)"
+    n, n_disc = sim.gas.n, sim.gas.n_disc
+    held = "" if n_disc == n else f" (+{n - n_disc} held)"
     sim.log(f"t = {sim.t / u:.4g}/{t_end / u:.4g} {out.time_unit_name}  step {sim.step_count}  "
-            f"dt = {sim.dt_next / u:.3g}  N = {n if own is None else int(np.count_nonzero(own))}{held}  "
+            f"dt = {sim.dt_next / u:.3g}  N = {n_disc}{held}  "
             f"{rate:.1f} steps/s  {rate * n:.3g} particle-steps/s  ETA {eta_s}")

@@ -125,11 +125,8 @@ def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer):
     r_in / 2)."""
     if buffer <= 0.0:
         return r_in, r_out
-
-    def h_at(r):
-        return initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours)
-
-    return max(r_in - buffer * h_at(r_in), 0.5 * r_in), r_out + buffer * h_at(r_out)
+    h_in, h_out = (initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours) for r in (r_in, r_out))
+    return max(r_in - buffer * h_in, 0.5 * r_in), r_out + buffer * h_out
 
 
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,

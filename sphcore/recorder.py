@@ -54,14 +54,9 @@ class Recorder:
         r["disc_mass"].append(disc)
         r["lost_inner"].append(sim.ledger.lost_inner + beyond_in)
         r["lost_outer"].append(sim.ledger.lost_outer + beyond_out)
-        d = gas.disc()   # without the held annuli, if any
-        if d is None:
-            r["lz"].append(diagnostics.angular_momentum(gas.x, gas.y, gas.vx, gas.vy, gas.m, b.x, b.y, b.vx, b.vy, b.m))
-            r["n"].append(gas.n)
-        else:
-            r["lz"].append(diagnostics.angular_momentum(gas.x[d], gas.y[d], gas.vx[d], gas.vy[d], gas.m[d],
-                                                        b.x, b.y, b.vx, b.vy, b.m))
-            r["n"].append(int(np.count_nonzero(d)))
+        x, y, vx, vy, m = gas.own("x", "y", "vx", "vy", "m")   # without the held annuli, if any
+        r["lz"].append(diagnostics.angular_momentum(x, y, vx, vy, m, b.x, b.y, b.vx, b.vy, b.m))
+        r["n"].append(gas.n_disc)
         r["dt"].append(sim.dt_next)
         r["star_x"].append(float(b.x[0]))
         r["star_y"].append(float(b.y[0]))
@@ -69,8 +64,7 @@ class Recorder:
     def profile(self, sim):
         gas, b = sim.gas, sim.bodies
         edges = self.output.r_edges
-        d = gas.disc()   # without the held annuli, if any
-        x, y, m, sigma = (gas.x, gas.y, gas.m, gas.sigma) if d is None else (gas.x[d], gas.y[d], gas.m[d], gas.sigma[d])
+        x, y, m, sigma = gas.own("x", "y", "m", "sigma")   # without the held annuli, if any
         sig = diagnostics.azimuthal_profile(x, y, m, edges, centre=(b.x[0], b.y[0]))
         sig_sph = diagnostics.azimuthal_profile_sph(x, y, sigma, edges, centre=(b.x[0], b.y[0]))
         self.profiles["time"].append(sim.t)
@@ -79,8 +73,7 @@ class Recorder:
 
     def map(self, sim):
         gas = sim.gas
-        d = gas.disc()
-        x, y, m, h = (gas.x, gas.y, gas.m, gas.h) if d is None else (gas.x[d], gas.y[d], gas.m[d], gas.h[d])
+        x, y, m, h = gas.own("x", "y", "m", "h")
         out = diagnostics.sigma_map(x, y, m, h, self.output.map_extent, self.output.map_pixels)
         grid = out[0] if isinstance(out, tuple) else out
         self.maps["time"].append(sim.t)

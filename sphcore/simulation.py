@@ -156,7 +156,7 @@ class Simulation:
         g, b, d = self.gas, self.bodies, self.cfg["disc"]
         own = g.disc()   # the bins average the disc's own particles, not the held annuli
         weights = g.m if own is None else np.where(own, g.m, 0.0)
-        n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(g.h if own is None else g.h[own])))))
+        n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(g.own("h")[0])))))
         vphi = initial.equilibrium_vphi(g.x, g.y, g.ax, g.ay, weights, b.x[0], b.y[0], d["equilibrium_start"],
                                         d["r_in"], d["r_out"], n_bins)
         dx, dy = g.x - b.x[0], g.y - b.y[0]

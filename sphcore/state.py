@@ -71,9 +71,20 @@ class Gas:
         """Mask of the disc's own particles (all but the held annuli), or None when there are none held."""
         return None if self.buffer is None else self.buffer == 0
 
-    def disc_mass(self):
+    def own(self, *names):
+        """The named fields of the disc's own particles (the held annuli left out): the arrays
+        themselves without held annuli, else copies of their disc rows."""
         d = self.disc()
-        return float(self.m.sum()) if d is None else float(self.m[d].sum())
+        return tuple(getattr(self, k) if d is None else getattr(self, k)[d] for k in names)
+
+    @property
+    def n_disc(self):
+        """Number of the disc's own particles (all but the held annuli)."""
+        d = self.disc()
+        return self.n if d is None else int(np.count_nonzero(d))
+
+    def disc_mass(self):
+        return float(self.own("m")[0].sum())
 
     def compact(self, code):
         """Remove the particles with code != 0, in place and in order."""
@@ -141,8 +152,7 @@ class Bodies:
 
     def zero_momentum(self, gas):
         """Give the star the velocity that makes the total momentum (disc gas + bodies) zero."""
-        d = gas.disc()
-        m, vx, vy = (gas.m, gas.vx, gas.vy) if d is None else (gas.m[d], gas.vx[d], gas.vy[d])
+        m, vx, vy = gas.own("m", "vx", "vy")
         px = np.sum(m * vx) + np.sum(self.m[1:] * self.vx[1:])
         py = np.sum(m * vy) + np.sum(self.m[1:] * self.vy[1:])
         self.vx[0] = -px / self.m[0]

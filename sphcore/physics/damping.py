@@ -75,9 +75,7 @@ def radial_table(r, v, m, r_lo, r_hi, n_bins):
 def target_table(gas, bodies, damping):
     """The zones' target v_phi,0(r): the mass-weighted mean v_phi of the particles in radial bins
     of a quarter of the median h over the disc (r_in, r_out)."""
-    d = gas.disc()   # the disc's own particles (not the held annuli of `buffers.py`)
-    x, y, vx, vy, m, h = (gas.x, gas.y, gas.vx, gas.vy, gas.m, gas.h) if d is None else \
-        (gas.x[d], gas.y[d], gas.vx[d], gas.vy[d], gas.m[d], gas.h[d])
+    x, y, vx, vy, m, h = gas.own("x", "y", "vx", "vy", "m", "h")   # not the held annuli of `buffers.py`
     dx, dy = x - bodies.x[0], y - bodies.y[0]
     r = np.hypot(dx, dy)
     vphi = (dx * vy - dy * vx) / r
