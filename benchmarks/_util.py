@@ -22,6 +22,17 @@ OUT = ROOT / "results" / "benchmarks"
 PY = sys.executable
 
 
+def merge(cfg, change):
+    """cfg with a variant's changes (in place): a dict value updates that section, any other
+    value replaces the field."""
+    for k, v in change.items():
+        if isinstance(v, dict):
+            cfg.setdefault(k, {}).update(v)
+        else:
+            cfg[k] = v
+    return cfg
+
+
 def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None = None, timeout=None,
                stream_stderr: bool = False) -> dict:
     """Run `script --worker args` with `threads` numba threads; returns its JSON result.

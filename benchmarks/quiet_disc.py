@@ -6,7 +6,7 @@
 
 Set-ups (H/r = 0.05, 100 M4 neighbours unless the variant changes them; one "orbit" = the
 Kepler period at 5.2 AU):
-  annulus  the probe annulus of ../shared/probes (4-6.5 AU, 2.8e-3 Msun, Sigma ~ r^-3/4, open
+  annulus  a planet-free screening annulus (4-6.5 AU, 2.8e-3 Msun, Sigma ~ r^-3/4, open
            boundaries at 2 and 12 AU, pressure-corrected v_phi);
   disc     the paper's reference disc: 1-10 AU, boundaries AT the edges (r_in = 1, r_out = 10),
            0.01 Msun, nu = nu0 = 1e15 cm^2/s (unless the variant changes it), pressure-corrected
@@ -56,6 +56,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _util import merge  # noqa: E402
 from sphcore import units  # noqa: E402
 from sphcore.config import validate  # noqa: E402
 from sphcore.diagnostics import radial_velocity_noise  # noqa: E402
@@ -81,15 +82,6 @@ def base_config(setup, n):
     if setup == "jupiter":
         cfg["planets"] = [{"mass": 1.0, "a": 5.2, "orbit": "fixed", "accretion": "none"}]
         cfg["gravity"] = {"gas_softening": 0.63}
-    return cfg
-
-
-def merge(cfg, change):
-    for k, v in change.items():
-        if isinstance(v, dict):
-            cfg.setdefault(k, {}).update(v)
-        else:
-            cfg[k] = v
     return cfg
 
 

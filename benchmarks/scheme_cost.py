@@ -14,6 +14,8 @@ one step only.
 import argparse
 import time
 
+from _util import merge
+
 VARIANTS = {
     "paper": {"scheme": "paper"},
     "quiet": {"scheme": "quiet"},                                   # the default: with held annuli
@@ -27,12 +29,7 @@ def config(n, change):
     from sphcore.config import validate
     cfg = {"name": "scheme_cost", "disc": {"n_particles": n, "r_in": 1.0, "r_out": 10.0, "mass": 0.01},
            "sph": {"n_neighbours": 100}, "output": {"t_ref_radius": 5.2, "checkpoint_every": 1e9, "progress_every": 1e9}}
-    for key, value in change.items():
-        if isinstance(value, dict):
-            cfg.setdefault(key, {}).update(value)
-        else:
-            cfg[key] = value
-    return validate(cfg)
+    return validate(merge(cfg, change))
 
 
 def main():
