@@ -53,7 +53,7 @@ def test_ring_small_tau_is_finite():
 
 
 def test_ring_peak_at_tau_0p02():
-    # PHYSICS.md: Fig. A.1 peaks "near 0.6 M/R0^2" at t = 0, i.e. tau0 ~ 0.02.  Measured
+    # the paper: Fig. A.1 peaks "near 0.6 M/R0^2" at t = 0, i.e. tau0 ~ 0.02.  Measured
     # peak 0.63734 M/R0^2 at x = 0.9924 (grid step 1e-5, so +-5e-4 covers the sampling).
     x = np.linspace(0.9, 1.1, 20001)
     s = viscous_ring_sigma(x, 0.02)
@@ -79,7 +79,7 @@ def test_ring_tau():
 
 # ----------------------------------------------------------------------------- planets
 def test_eggleton_jupiter():
-    # PHYSICS.md: q = 9.55e-4 -> 0.0476 r_p = 0.248 AU at 5.2 AU (measured 0.047641, 0.24773)
+    # Eggleton (1983) for Jupiter, q = 9.55e-4: 0.0476 r_p = 0.248 AU at 5.2 AU (measured 0.047641, 0.24773)
     assert round(float(eggleton_roche_radius(Q_JUP, 1.0)), 4) == 0.0476
     assert round(float(eggleton_roche_radius(Q_JUP, 5.2)), 3) == 0.248
 
@@ -94,7 +94,8 @@ def test_eggleton_limits():
 
 
 def test_type2_rate_reference():
-    # PHYSICS.md: 3 nu / (2 r) = 4.1e-5 AU/yr at 5.2 AU for nu = 1e15 cm^2/s.
+    # the paper (docs/physics.md, "Headline numbers"): 3 nu / (2 r) = 4.1e-5 AU/yr at 5.2 AU
+    # for nu = 1e15 cm^2/s.
     # Measured 4.068e-5 AU/yr, i.e. 0.8% below the paper's rounded 4.1e-5.
     nu = units.nu_cgs_to_code(1e15)
     rate_au_per_yr = type2_migration_rate(nu, 5.2) * units.YR_CODE
@@ -103,13 +104,13 @@ def test_type2_rate_reference():
 
 
 def test_alpha_and_kanagawa_reference():
-    # PHYSICS.md: alpha ~ 4e-3 at 5.2 AU (measured 3.936e-3) and Kanagawa depth ~0.03
+    # the paper: alpha ~ 4e-3 at 5.2 AU (measured 3.936e-3) and Kanagawa depth ~0.03
     # (measured 0.0327) for q = 9.55e-4, H/r = 0.05.
     alpha = alpha_from_nu(units.nu_cgs_to_code(1e15), 0.05, 5.2)
     assert alpha == pytest.approx(3.936e-3, rel=1e-3)
     depth = kanagawa_gap_depth(Q_JUP, 0.05, alpha)
     assert depth == pytest.approx(0.0327, rel=3e-3)
-    # nu ~ 1e-5 in units of r_p^2 Omega_p (PHYSICS.md): nu / (r^2 Omega) = alpha (H/r)^2
+    # nu ~ 1e-5 in units of r_p^2 Omega_p (the paper): nu / (r^2 Omega) = alpha (H/r)^2
     nu_p = units.nu_cgs_to_code(1e15) / (5.2 ** 2 * np.sqrt(1.0 / 5.2 ** 3))
     assert nu_p == pytest.approx(alpha * 0.05 ** 2, rel=1e-12)
     assert 0.5e-5 < nu_p < 2e-5
