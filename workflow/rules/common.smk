@@ -1,143 +1,46 @@
-# Configuration, run definitions and the parameters of every run (no rules here).
-import copy
+# Configuration, run definitions and the parameters of every run (no rules here). The runs are
+# composed by workflow/scripts/study.py (shared with benchmarks/profile_cost.py and the progress
+# summary, workflow/scripts/progress.py); this file names them for the rules.
 import re
+import sys
 
-import yaml
 from snakemake.utils import validate
 
 from sphcore import config as sph_config
 
+sys.path.insert(0, f"{workflow.basedir}/workflow/scripts")
+import study  # noqa: E402
+
 validate(config, "../schemas/config.schema.yaml")
 
-PROFILE = config["profile"]
+STUDY = study.Study(config)
+validate(STUDY.profile_def, "../schemas/profile.schema.yaml")
+validate(STUDY.rundefs_file, "../schemas/runs.schema.yaml")
+STUDY.compose(sph_config.validate)
 
-
-def _load_yaml(path):
-    with open(path) as fh:
-        return yaml.safe_load(fh)
-
-
-PROFILE_PATH = f"params/profiles/{PROFILE}.yaml"
-PROF = _load_yaml(PROFILE_PATH)
-validate(PROF, "../schemas/profile.schema.yaml")
-GROUPS = PROF["groups"]
-THREADS = PROF["threads"]
-REFERENCE = _load_yaml(config["reference"])
-RUNDEFS = _load_yaml(config["runs"])
-validate(RUNDEFS, "../schemas/runs.schema.yaml")
-RUNDEFS = RUNDEFS["runs"]
-
-
-def fmt(v):
-    """Sweep value -> the string used in run names (1, 2, 4; 0.1, 0.05, 0.025)."""
-    return f"{float(v):g}"
-
+PROFILE = STUDY.profile
+PROFILE_PATH = str(STUDY.profile_path)
+PROF = STUDY.profile_def
+GROUPS = STUDY.groups
+THREADS = STUDY.threads
+fmt = study.fmt
 
 # ------------------------------------------------------------------ the gap runs (sweeps)
-NU_FACTORS = [fmt(v) for v in config["sweeps"]["nu_factor"]]
-H_VALUES = [fmt(v) for v in config["sweeps"]["h_over_r"]]
-H_REF = fmt(config["reference_h_over_r"])
-
-
-def gap_run(nu, h, variant=""):
-    return f"gap_nu{fmt(nu)}_h{fmt(h)}{variant}"
-
-
-REF_RUN = gap_run(1, H_REF)
-NU_RUNS = [gap_run(n, H_REF) for n in NU_FACTORS]  # Fig. 3
-H_RUNS = [gap_run(1, h) for h in H_VALUES]  # Fig. 4
-NOXSPH_RUN = f"{REF_RUN}_noxsph"  # Fig. A.4
-if NOXSPH_RUN not in RUNDEFS:
-    raise ValueError(f"params/runs.yaml: run {NOXSPH_RUN} (Fig. A.4) is missing")
-
-_GAP_RE = re.compile(r"gap_nu([0-9.e+-]+)_h([0-9.e+-]+)")
-RUNS = {}  # run name -> definition (group, set, init_from)
-for name in dict.fromkeys([REF_RUN] + NU_RUNS + H_RUNS):
-    nu, h = _GAP_RE.fullmatch(name).groups()
-    RUNS[name] = {"group": "gap", "set": {"viscosity": {"nu": float(nu) * config["nu0"]},
-                                          "eos": {"h_over_r": float(h)}}}
-for name, d in RUNDEFS.items():
-    RUNS[name] = d
-for name, d in RUNS.items():
-    if d.get("init_from") and d["init_from"] not in RUNS:
-        raise ValueError(f"params/runs.yaml: runs.{name}.init_from: unknown run {d['init_from']!r}")
-
+NU_FACTORS = STUDY.nu_factors
+H_VALUES = STUDY.h_values
+REF_RUN = STUDY.ref_run
+NU_RUNS = STUDY.nu_runs  # Fig. 3
+H_RUNS = STUDY.h_runs  # Fig. 4
+NOXSPH_RUN = STUDY.noxsph_run  # Fig. A.4
+RUNS = STUDY.runs  # run name -> definition (group, set, init_from)
 
 # The animations (animate_<name> in workflow/rules/figures.smk): name -> the runs whose maps
-# are its frames, in order. Their frames are the `set.output.map_times` of the run's group in the profile; those are
-# taken by these runs only (the other runs of a group write only the maps a figure needs).
-ANIM_RUNS = {
-    "gap": [REF_RUN],
-    "two_planets": ["two_planets_relax", "two_planets_free"],
-}
+# are its frames, in order (study.ANIM_RUNS_OF).
+ANIM_RUNS = STUDY.anim_runs
 ANIM_TITLES = {"gap": "reference gap run", "two_planets": "two planets"}
-ANIMATED = {r for runs in ANIM_RUNS.values() for r in runs}
-
-
-def frame_times(name):
-    """The profile's output.map_times of the run's group, for an animated run; [] otherwise."""
-    if name not in ANIMATED:
-        return []
-    return [float(t) for t in GROUPS[RUNS[name]["group"]]["set"].get("output", {}).get("map_times", [])]
-
-
-def map_times(name):
-    """The map times of a run, those its figures need and, for an animated run, the frames of its
-    animation (only those: profile-only runs write no maps)."""
-    g = GROUPS["gap"]
-    times = set(frame_times(name))
-    if RUNS[name]["group"] != "gap":
-        return sorted(times)
-    if name == REF_RUN:
-        times.add(g["map_time"])  # Fig. 1, Fig. A.4 (XSPH on)
-    if name == NOXSPH_RUN:
-        times.add(g["map_time"])  # Fig. A.4 (XSPH off)
-    if name in H_RUNS:
-        times.add(g["until"])  # Fig. 4
-    return sorted(times)
-
-
-def deep_merge(base, changes):
-    out = copy.deepcopy(base)
-    for k, v in (changes or {}).items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = deep_merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
-
-
-_CFG_CACHE = {}
-
-
-def run_config(name):
-    """Complete, validated sphcore parameters of a run (physical units), and its end time."""
-    if name in _CFG_CACHE:
-        return _CFG_CACHE[name]
-    d = RUNS[name]
-    group = GROUPS[d["group"]]
-    if d.get("init_from"):
-        base = run_config(d["init_from"])["cfg"]  # inherits the source run's disc and resolution
-    else:
-        base = REFERENCE
-    cfg = deep_merge(base, d["set"])
-    cfg = deep_merge(cfg, group["set"])
-    cfg["name"] = name
-    cfg.setdefault("output", {})["map_times"] = map_times(name)
-    try:
-        full = sph_config.validate(cfg)
-    except sph_config.ConfigError as exc:
-        raise ValueError(f"run {name} (profile {PROFILE}): {exc}") from None
-    _CFG_CACHE[name] = {"cfg": full, "until": float(group["until"])}
-    return _CFG_CACHE[name]
-
-
-for _name in RUNS:  # every run's parameters are checked before any job starts
-    run_config(_name)
-
-
-def runs_of(*groups):
-    return [n for n, d in RUNS.items() if d["group"] in groups]
+map_times = STUDY.map_times
+run_config = STUDY.run_config
+runs_of = STUDY.runs_of
 
 
 def alternatives(names):

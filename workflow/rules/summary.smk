@@ -1,13 +1,7 @@
 # The headline numbers of Schäfer et al. (2004) beside this workflow's values, each band of issue 13
 # with a verdict (pass / fail / n.a.; workflow/scripts/verdicts.py).
 
-SUMMARY_RUNS = dict.fromkeys(
-    [REF_RUN]
-    + NU_RUNS
-    + H_RUNS
-    + ["migration_fixed", "migration_growing", "two_planets_relax", "two_planets_free"]
-    + RING_NAMES
-)
+SUMMARY_RUNS = STUDY.summary_runs  # the gap sweeps, the migration and two-planet runs, the rings
 
 
 rule summary:
