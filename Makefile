@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 CORES  ?= 2
 
-.PHONY: venv test run lint clean
+.PHONY: venv test run lint clean progress
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ test: $(STAMP)
 
 run: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/snakemake --cores $(CORES)
+
+# The summary of a study still running, beside snakemake: results/progress/summary.md and .csv
+# (`make progress PROFILE=figures`; without PROFILE the one in params/study.yaml).
+progress: $(STAMP)
+	$(BIN)/python workflow/scripts/progress.py $(if $(PROFILE),--profile $(PROFILE))
 
 lint: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/snakemake --lint

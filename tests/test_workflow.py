@@ -270,6 +270,33 @@ def test_tiny_profile_end_to_end(tmp_path):
     # with Figs. 1 and A.4 at 0.5 and Fig. 4 at 1) in the reference run, none in the nu sweep
     assert ref.sizes["time_map"] == 5 and nu2.sizes["time_map"] == 0
     np.testing.assert_allclose(ref["time_map_orbits"].values, [0, 0.25, 0.5, 0.75, 1.0], atol=0.05)
+    # the progress summary (workflow/scripts/progress.py) of the finished study gives the summary's rows;
+    # with a run's final state gone it reads the newest restart file, with a run gone its bands are n.a.
+    # (in a copy of the finished study)
+    def progress(cwd, out):
+        res = subprocess.run([sys.executable, "workflow/scripts/progress.py", "--profile", "tiny", "--out", out],
+                             cwd=cwd, env=_env(), capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+        with open(cwd / out / "summary.csv", newline="") as fh:
+            return list(csv.DictReader(fh)), (cwd / out / "summary.md").read_text()
+
+    rows_all, md_all = progress(wd, "results/progress")
+    assert rows_all == rows and "| two_planets_free | finished |" in md_all
+    part = tmp_path / "progress"
+    shutil.copytree(wd / "results", part / "results", symlinks=True)
+    for item in ("params", "workflow"):
+        shutil.copytree(wd / item, part / item, symlinks=True)
+    (part / "results/runs/two_planets_free/final.nc").unlink()
+    shutil.rmtree(part / "results/runs/migration_growing")
+    rows_part, md_part = progress(part, "results/progress")
+    assert "| two_planets_free | in progress |" in md_part and "| migration_growing | no output yet |" in md_part
+    by_q = {r["quantity"]: r for r in rows_part}
+    for r in rows:
+        if r["run"] == "two_planets_free" or r["run"].startswith("gap_"):
+            assert by_q[r["quantity"]] == r, r["quantity"]
+        if r["band"] != "-" and "migration_growing" in r["run"]:
+            assert by_q[r["quantity"]]["verdict"] == "n.a." and by_q[r["quantity"]]["this_run"] == \
+                "no output yet: migration_growing", by_q[r["quantity"]]
     # nothing left to do; the report gathers the figures
     res = _smk(wd, "-n", "--config", "profile=tiny")
     assert "Nothing to be done" in res.stdout + res.stderr
