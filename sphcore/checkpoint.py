@@ -18,6 +18,8 @@ from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
 # counters stored as attributes of the same name
 _COUNTERS = ("updates", "woken", "evaluations", "gradient_rows")
+# the run loop's CPU and wall seconds, summed over every attempt of the run (driver.run)
+_TIMES = ("cpu_seconds", "wall_seconds")
 
 
 def to_dataset(sim) -> xr.Dataset:
@@ -69,6 +71,7 @@ def to_dataset(sim) -> xr.Dataset:
         "next_checkpoint": sim.next_checkpoint, "map_index": rec.map_index,
         "updates": c.updates, "body_rung": getattr(sim.integrator, "body_rung", 0), "woken": c.woken,
         "evaluations": c.evaluations, "gradient_rows": c.gradient_rows,
+        "cpu_seconds": c.cpu_seconds, "wall_seconds": c.wall_seconds,
         "time_unit_code": out.time_unit, "time_unit": out.time_unit_name,
         "map_extent": list(out.map_extent), "config": io.config_to_attr(sim.cfg),
         "sphcore_version": io.project_version(), "units": "code: G=1, AU, Msun, yr/2pi",
@@ -112,6 +115,8 @@ def restore(sim, ds, stored_cfg):
     sim.mass_initial, sim.next_pid = float(a["mass_initial"]), int(a["next_pid"])
     for name in _COUNTERS:
         setattr(sim.counters, name, int(a.get(name, 0)))
+    for name in _TIMES:   # files written before the times were kept start from 0
+        setattr(sim.counters, name, float(a.get(name, 0.0)))
     if hasattr(sim.integrator, "body_rung"):
         sim.integrator.body_rung = int(a.get("body_rung", 0))
     if sim.params.integrator.individual and sim.gas.rung is None:

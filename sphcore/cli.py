@@ -55,7 +55,9 @@ def cmd_run(args) -> int:
         return 3
     except KeyboardInterrupt as exc:
         return 143 if str(exc) == "SIGTERM" else 130
-    _log(f"done: {path}")
+    c = sim.counters
+    _log(f"done: {path} (the run took {c.cpu_seconds / 3600:.3g} CPU h, {c.wall_seconds / 3600:.3g} h wall, "
+         "summed over its attempts)")
     return 0
 
 

@@ -186,6 +186,9 @@ def collect(ds: xr.Dataset, source: str = "") -> xr.Dataset:
         "initial_disc_mass_Msun": float(ds.attrs.get("mass_initial", np.nan)),
         "map_extent_AU": ext.tolist(),
         "steps": int(ds.attrs.get("step", -1)),
+        # the run loop's time, summed over its attempts (nan: written before the times were kept)
+        "cpu_hours": float(ds.attrs.get("cpu_seconds", np.nan)) / 3600.0,
+        "wall_hours": float(ds.attrs.get("wall_seconds", np.nan)) / 3600.0,
     }
     if cfg["setup"] == "ring":
         rg = cfg["ring"]

@@ -2,7 +2,8 @@
 line, and a clean stop on SIGTERM/SIGINT.
 
 `run(sim, until, out_dir, keep)` advances to t >= until (in output time units), writing restart
-files to out_dir every output.checkpoint_every and at the end (keeping the newest `keep`); on
+files to out_dir every output.checkpoint_every and at the end (keeping the newest `keep`), each
+with the CPU and wall seconds the run has taken so far over all its attempts; on
 SIGTERM/SIGINT it finishes the current step, writes a restart file and raises KeyboardInterrupt
 with the signal's name. A `SimulationError` leaves the restart files written so far. Returns
 the final restart file's path.
@@ -30,7 +31,15 @@ def run(sim, until, out_dir, keep=3):
             previous[sig] = signal.signal(sig, _handler)
         except ValueError:   # not in the main thread
             pass
-    wall0 = wallclock.monotonic()
+    wall0, cpu0 = wallclock.monotonic(), wallclock.process_time()
+    c = sim.counters
+    cpu_before, wall_before = c.cpu_seconds, c.wall_seconds   # earlier attempts (a resumed run)
+
+    def write():
+        c.cpu_seconds = cpu_before + wallclock.process_time() - cpu0
+        c.wall_seconds = wall_before + wallclock.monotonic() - wall0
+        return checkpoint.write(sim, out_dir, keep)
+
     last_progress = wall0
     steps0, t0 = sim.step_count, sim.t
     path = None
@@ -41,17 +50,17 @@ def run(sim, until, out_dir, keep=3):
             sim.recorder.due(sim)
             if sim.t >= sim.next_checkpoint:
                 sim.next_checkpoint += every
-                path = checkpoint.write(sim, out_dir, keep)
+                path = write()
             now = wallclock.monotonic()
             if now - last_progress >= out.progress_every:
                 last_progress = now
                 progress(sim, now - wall0, sim.step_count - steps0, t0, t_end)
             if sim.stop_requested:
-                path = checkpoint.write(sim, out_dir, keep)
+                path = write()
                 sim.log(f"stopped by {sim.stop_requested} at t = {sim.t / out.time_unit:.6g} "
                         f"{out.time_unit_name}; restart file {path}")
                 raise KeyboardInterrupt(sim.stop_requested)
-        path = checkpoint.write(sim, out_dir, keep)
+        path = write()
         progress(sim, wallclock.monotonic() - wall0, sim.step_count - steps0, t0, t_end)
     finally:
         for sig, handler in previous.items():

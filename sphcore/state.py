@@ -202,3 +202,5 @@ class Counters:
     evaluations: int = 0      # force evaluations (global: one per step; individual: one per substep)
     woken: int = 0            # individual steps: particles woken by a faster neighbour
     gradient_rows: int = 0    # individual steps: rows of the density and gradient passes
+    cpu_seconds: float = 0.0  # CPU time of the run loop, summed over every attempt (resumes included)
+    wall_seconds: float = 0.0 # wall time of the run loop, summed over every attempt

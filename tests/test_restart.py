@@ -54,7 +54,7 @@ def assert_same_run(a, b):
         # equal_nan: empty profile bins are NaN in the SPH-averaged profile
         same = np.array_equal(va, vb, equal_nan=va.dtype.kind == "f")
         assert same, f"{name} differs (max |diff| {np.nanmax(np.abs(va - vb)) if va.size else 0})"
-    skip = {"checksum", "sphcore_version"}
+    skip = {"checksum", "sphcore_version", "cpu_seconds", "wall_seconds"}   # the time taken differs
     assert set(a.attrs) - skip == set(b.attrs) - skip
     for key in set(a.attrs) - skip:
         if key == "next_checkpoint":
@@ -135,8 +135,12 @@ def test_restart_twice_in_a_row(one_go, tmp_path):
     # T/4 -> T/2 -> T through two restart files (records appended twice)
     _, path = run_to(USER, T / 4, tmp_path)
     for until in (T / 2, T):
+        before = io.read_verified(path).attrs
         sim = Simulation.from_dataset(io.read_verified(path), validate(USER), **QUIET)
         path = sim.run(until, str(tmp_path))
+        # the run's time is summed over the attempts: each file has the earlier attempts' time and more
+        after = io.read_verified(path).attrs
+        assert after["cpu_seconds"] > before["cpu_seconds"] > 0 and after["wall_seconds"] > before["wall_seconds"] > 0
     assert_same_run(io.read_verified(one_go[1]), io.read_verified(path))
 
 

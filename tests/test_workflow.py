@@ -230,6 +230,9 @@ def test_tiny_profile_end_to_end(tmp_path):
     assert "Profile `tiny`" in md and "4.27" in md and "0.18; 0.1" in md
     # every run's resolution: h/H at 5.2 AU a positive number for each disc run, '-' for the rings
     res = re.findall(r"^\| (\w[\w.]*) \| (quiet|paper) \| ([^|]+?) \| \d+ \| \d+ \| ([^|]+?) \|", md, re.M)
+    # and the CPU and wall hours each run took (positive numbers)
+    hours = re.findall(r"^\| \w[\w.]* \| (?:quiet|paper) \|.* \| (\d+) \| ([^|]+) \| ([^|]+) \|$", md, re.M)
+    assert len(hours) == 13 and all(float(c) > 0 and float(w) > 0 for _, c, w in hours), hours
     assert len(res) == 13, md[-3000:]   # 5 gap runs, 2 migration, 2 two-planet, 4 rings
     discs = [r for r in res if r[2] != "ring"]
     assert len(discs) == 9 and all(float(r[3]) > 0 and r[1] == "quiet" for r in discs)

@@ -367,20 +367,23 @@ def write(rows, D, P, md_path, csv_path, title="Headline numbers: paper vs this 
                                                             "run", "note")) + " |\n")
         fh.write("\n## Resolution of each run\n\nh/H at 5.2 AU: the initial smoothing length of the power-law "
                  "disc there over the scale height (sphcore.initial.initial_h); the ring runs have no disc.\n\n"
-                 "| run | scheme | disc | particles | neighbours | h/H at 5.2 AU | timesteps | steps |\n"
-                 "| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+                 "CPU h and wall h: the run loop's time, summed over its attempts (a run resumed from a restart "
+                 "file included), without the relaxation a release starts from.\n\n"
+                 "| run | scheme | disc | particles | neighbours | h/H at 5.2 AU | timesteps | steps | CPU h | wall h |\n"
+                 "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
         for name, ds in D.items():
             c = yaml.safe_load(ds.attrs["config"])
+            hours = f"{g(ds.attrs.get('cpu_hours'))} | {g(ds.attrs.get('wall_hours'))}"
             d, nb = c["disc"], c["sph"]["n_neighbours"]
             steps = "individual" if c["integrator"]["individual"] else "global"
             if c.get("setup", "disc") == "ring":
                 fh.write(f"| {name} | {c.get('scheme', '?')} | ring | {c['ring']['n_particles']} | {nb} | - | {steps} | "
-                         f"{ds.attrs.get('steps', '?')} |\n")
+                         f"{ds.attrs.get('steps', '?')} | {hours} |\n")
                 continue
             h = initial_h(5.2, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nb)
             h_over_H = h / (c["eos"]["h_over_r"] * 5.2)
             fh.write(f"| {name} | {c.get('scheme', '?')} | {d['r_in']:g}-{d['r_out']:g} AU | {d['n_particles']} | {nb} | "
-                     f"{h_over_H:.2f} | {steps} | {ds.attrs.get('steps', '?')} |\n")
+                     f"{h_over_H:.2f} | {steps} | {ds.attrs.get('steps', '?')} | {hours} |\n")
 
 
 if "snakemake" in globals():  # rule summary
