@@ -300,6 +300,19 @@ def test_tiny_profile_end_to_end(tmp_path):
         if r["band"] != "-" and "migration_growing" in r["run"]:
             assert by_q[r["quantity"]]["verdict"] == "n.a." and by_q[r["quantity"]]["this_run"] == \
                 "no output yet: migration_growing", by_q[r["quantity"]]
+    # the runs' state packed (workflow/scripts/pack_state.py) and unpacked into a fresh copy of the workflow:
+    # no simulation runs again there, only the collection and the figures
+    res = subprocess.run([sys.executable, "workflow/scripts/pack_state.py", str(tmp_path / "state.tar.gz")],
+                         cwd=wd, env=_env(), capture_output=True, text=True, timeout=300)
+    n_runs = sum(1 for p in (wd / "results/runs").iterdir() if p.is_dir())
+    assert res.returncode == 0 and f"of {n_runs} runs" in res.stdout, res.stdout + res.stderr
+    (tmp_path / "fresh_clone").mkdir()
+    fresh = _copy(tmp_path / "fresh_clone")
+    subprocess.run(["tar", "-xzf", str(tmp_path / "state.tar.gz")], cwd=fresh, check=True)
+    res = _smk(fresh, "-n", "--config", "profile=tiny")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0 and "rule summary:" in out, out[-3000:]
+    assert not re.search(r"^(local)?rule (gap|ring|relax|release|warm_numba):", out, re.M), out[-3000:]
     # nothing left to do; the report gathers the figures
     res = _smk(wd, "-n", "--config", "profile=tiny")
     assert "Nothing to be done" in res.stdout + res.stderr
