@@ -262,16 +262,14 @@ def migration(out, D, P):
             "migration_fixed,migration_growing", "smoothed rate, last bin")
 
 
-def two_planets(out, D, P):
-    rel, fr = D["two_planets_relax"], D["two_planets_free"]
+def two_planet_relaxation(out, D, P):
+    rel = D["two_planets_relax"]
     t_rel = t_prof_end(rel)
     inner = rel["r"].values < 4.0
     w_in = areas(rel)[inner]
 
-
     def inner_mass(i):
         return float(np.sum(rel["sigma"][i].values[inner] * w_in))
-
 
     m_in0 = inner_mass(0)
     i200 = nearest_time(rel["time_profile_orbits"].values, 200.0)
@@ -281,6 +279,12 @@ def two_planets(out, D, P):
              "mass-binned Sigma x annulus area over the bins with centres < 4 AU (profiles centred on the star), "
              "at the profile nearest 200 orbits / at t = 0",
              f"{g(frac_end)} at {g(t_rel, 4)} orbits")
+
+
+def two_planets(out, D, P):
+    """Time: yr since the release."""
+    rel, fr = D["two_planets_relax"], D["two_planets_free"]
+    t_rel = t_prof_end(rel)
     a = fr["a"].values
     t_fr = fr["time"].values
     ratio = (a[:, 1] / a[:, 0]) ** 1.5
@@ -322,7 +326,8 @@ def sections(P):
         (h_sweep, list(P.h_runs), ["depth_order"]),
         (migration, ["migration_fixed", "migration_growing"],
          ["a_fixed", "a_growing", "e_single", "m_growing", "migration_disc", "rate_start", "rate_15kyr"]),
-        (two_planets, ["two_planets_relax", "two_planets_free"], ["inner_disc", "capture", "e_two", "two_planet_disc"]),
+        (two_planet_relaxation, ["two_planets_relax"], ["inner_disc"]),
+        (two_planets, ["two_planets_relax", "two_planets_free"], ["capture", "e_two", "two_planet_disc"]),
         (rings, list(P.ring_runs), ["ring_nu", "ring_bulk"]),
     ]
 
