@@ -194,12 +194,11 @@ def h_sweep(out, D, P):
              f"{d_end} at {g(t_h_end, 4)} orbits")
 
 
-def migration(out, D, P):
-    """Time: yr since the release."""
+def migration_fixed_mass(out, D, P):
+    """The fixed-mass branch alone. Time: yr since the release."""
     rate_est = an.type2_migration_rate(units.nu_cgs_to_code(P.nu0), 5.2) * units.YR_CODE
-    fx, gr = D["migration_fixed"], D["migration_growing"]
-    t_f, t_g = t_rec_end(fx), t_rec_end(gr)
-    t_mig = min(t_f, t_g)
+    fx = D["migration_fixed"]
+    t_f = t_rec_end(fx)
     mig_rate = (fl(fx["a"][0, 0]) - fl(fx["a"][-1, 0])) / max(t_f, 1e-300)
     out.row("type II estimate 3 nu/(2r) at 5.2 AU [AU/yr]", "4.1e-5", f"{g(rate_est)} (analytic); measured mean "
             f"-da/dt of the fixed-mass planet {g(mig_rate)} over {g(t_f, 4)} yr", "migration_fixed",
@@ -212,6 +211,13 @@ def migration(out, D, P):
              "osculating a relative to the star at the record nearest 20,000 yr"
              + (f"; distance to the star there {g(r20)} AU at {g(ta20, 4)} yr" if v_a20.verdict != vd.NA else ""),
              f"a {g(fl(fx['a'][-1, 0]))} AU, distance to the star {g(fl(fx['r_planet'][-1, 0]))} AU at {g(t_f, 4)} yr")
+
+
+def migration(out, D, P):
+    """Both branches (fixed and growing mass). Time: yr since the release."""
+    fx, gr = D["migration_fixed"], D["migration_growing"]
+    t_g = t_rec_end(gr)
+    t_mig = min(t_rec_end(fx), t_g)
     ag, tg = value_at(gr, "a", 30900.0, 0)
     af, _ = value_at(fx, "a", 30900.0, 0)
     rg, _ = value_at(gr, "r_planet", 30900.0, 0)
@@ -324,8 +330,9 @@ def sections(P):
         (gap_reference, [P.ref_run], ["gap_depth", "outer_disc"]),
         (nu_sweep, list(P.nu_runs), ["gap_width", "inner_loss"]),
         (h_sweep, list(P.h_runs), ["depth_order"]),
+        (migration_fixed_mass, ["migration_fixed"], ["a_fixed"]),
         (migration, ["migration_fixed", "migration_growing"],
-         ["a_fixed", "a_growing", "e_single", "m_growing", "migration_disc", "rate_start", "rate_15kyr"]),
+         ["a_growing", "e_single", "m_growing", "migration_disc", "rate_start", "rate_15kyr"]),
         (two_planet_relaxation, ["two_planets_relax"], ["inner_disc"]),
         (two_planets, ["two_planets_relax", "two_planets_free"], ["capture", "e_two", "two_planet_disc"]),
         (rings, list(P.ring_runs), ["ring_nu", "ring_bulk"]),
