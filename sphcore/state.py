@@ -202,5 +202,7 @@ class Counters:
     evaluations: int = 0      # force evaluations (global: one per step; individual: one per substep)
     woken: int = 0            # individual steps: particles woken by a faster neighbour
     gradient_rows: int = 0    # individual steps: rows of the density and gradient passes
-    cpu_seconds: float = 0.0  # CPU time of the run loop, summed over every attempt (resumes included)
-    wall_seconds: float = 0.0 # wall time of the run loop, summed over every attempt
+    # CPU and wall time of the run loop, summed over every attempt (resumes included); not work,
+    # so two runs that did the same work compare equal whatever they took
+    cpu_seconds: float = field(default=0.0, compare=False)
+    wall_seconds: float = field(default=0.0, compare=False)
