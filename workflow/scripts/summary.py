@@ -240,7 +240,7 @@ def migration(out, D, P):
     smooth = {name: plotlib.smooth_rate(ds["time"].values, ds["accretion_rate"][:, 0].values)
               for name, ds in (("fixed", fx), ("growing", gr))}
     out.band("rate_start", vd.rate_start(fl(smooth["fixed"][1][0]), fl(smooth["growing"][1][0]),
-                                         fl(smooth["fixed"][0][0])),
+                                         fl(smooth["fixed"][0][0]), t_mig),
              "migration_fixed,migration_growing",
              "the first value of the smoothed rate (plotlib.smooth_rate: mean over 40 equal time bins, as in Fig. 6)")
 

@@ -215,9 +215,10 @@ def a_growing(t_end, a_grow, a_fix, t_band=30900.0):
         lambda ag, af: ag < af, f"{g(a_grow)} AU (fixed-mass planet {g(a_fix)} AU) at {t_band:g} yr", a_grow, a_fix)
 
 
-def e_single(e_max_fixed, e_max_growing, t_end):
-    """Fig. 5: the single planet's e stays below 0.05: max over the run, both branches."""
-    return _judge(lambda *e: all(v < 0.05 for v in e),
+def e_single(e_max_fixed, e_max_growing, t_end, t_band=30900.0):
+    """Fig. 5: the single planet's e stays below 0.05: max over the run, both branches (n.a. until
+    both have run to their end: a run still going has not shown that it stays below)."""
+    return too_short(t_end, t_band, "yr") or _judge(lambda *e: all(v < 0.05 for v in e),
                   f"max e: fixed {g(e_max_fixed)}, growing {g(e_max_growing)} over {g(t_end, 4)} yr",
                   e_max_fixed, e_max_growing)
 
@@ -226,9 +227,10 @@ def _rate_ok(rate, target):
     return target / 3.0 <= rate <= target * 3.0
 
 
-def rate_start(rate_fixed, rate_growing, t_first):
-    """Fig. 6: the first smoothed accretion rate of both branches within a factor 3 of 2.5e-4 Mjup/yr."""
-    return _judge(lambda *r: all(_rate_ok(v, 2.5e-4) for v in r),
+def rate_start(rate_fixed, rate_growing, t_first, t_end, t_band=30900.0):
+    """Fig. 6: the first smoothed accretion rate of both branches within a factor 3 of 2.5e-4 Mjup/yr
+    (n.a. until both have run to their end: the smoothing bins are 1/40 of the run)."""
+    return too_short(t_end, t_band, "yr") or _judge(lambda *r: all(_rate_ok(v, 2.5e-4) for v in r),
                   f"fixed {g(rate_fixed)}, growing {g(rate_growing)} at {g(t_first, 4)} yr",
                   rate_fixed, rate_growing)
 
