@@ -83,18 +83,15 @@ def main(argv=None):
         if src is None:
             states.append((name, state, "-", "-"))
             continue
-        if name not in s.summary_runs:
-            states.append((name, state, f"{src.relative_to(root) if src.is_relative_to(root) else src}",
-                           f"{reached(src):.5g} of {run['until']:g} {run['cfg']['output'].get('time_unit', '')}"))
-            continue
-        dst = out / "collected" / f"{name}.nc"
-        tmp = dst.with_suffix(".nc.tmp")
-        collect.collect_file(str(src), str(tmp))
-        os.replace(tmp, dst)
-        D[name] = xr.load_dataset(dst)
         states.append((name, state, f"{src.relative_to(root) if src.is_relative_to(root) else src}",
                        f"{reached(src):.5g} of {run['until']:g} {run['cfg']['output'].get('time_unit', '')}"))
         print(f"{name}: {state}, {states[-1][3]} ({src})", flush=True)
+        if name in s.summary_runs:
+            dst = out / "collected" / f"{name}.nc"
+            tmp = dst.with_suffix(".nc.tmp")
+            collect.collect_file(str(src), str(tmp))
+            os.replace(tmp, dst)
+            D[name] = xr.load_dataset(dst)
 
     P = SimpleNamespace(runs=[n for n in s.summary_runs if n in D], ref_run=s.ref_run, nu_runs=s.nu_runs, h_runs=s.h_runs,
                         nu_factors=s.nu_factors, h_values=s.h_values, ring_runs=s.ring_names,
