@@ -54,9 +54,13 @@ use rule gap as ring with:
         run=alternatives(RING_NAMES),
 
 
+# The relaxation -> release chains are the study's longest (the migration chain is about a quarter
+# of the figures profile's CPU): scheduled before the independent gap runs, so that on 2 cores
+# they do not run alone at the end while a core idles.
 use rule gap as relax with:
     wildcard_constraints:
         run=alternatives(RELAX_NAMES),
+    priority: 1
 
 
 rule release:
@@ -68,6 +72,7 @@ rule release:
         "results/runs/{run}/final.nc",
     wildcard_constraints:
         run=alternatives(RELEASE_NAMES),
+    priority: 1
     params:
         **SIM_PARAMS,
     log:
