@@ -18,7 +18,15 @@ steps), forces are computed for the active rows only, and Sigma, h, the divergen
 and the pressure for the rows an active particle needs (its neighbours, `needed_rows_box`);
 the derivative fields change on the active rows only. Held particles (`physics/buffers.py`) enter
 every sum as neighbours, but their own force row is not evaluated (their hydrodynamic
-acceleration is 0: they follow their orbits).
+acceleration is 0: they follow their orbits), nor their density row (their Sigma is reset to
+the held value, `hold_sigma`), and their gradient row only where a disc particle whose force is
+evaluated needs their divergence or stress (the neighbours of the disc's force rows): a held
+particle with no such disc particle within r_ij < h_i + h_j (`neighbour_rows`) costs no density
+or gradient row (only its leaf's share of the candidate walks and flags). Their dsigma and
+XSPH are 0. The disc's rows see the same neighbours, flags and sums in the same order as with
+every held row evaluated, so they are bitwise the same (tests/test_held_annuli.py); the
+candidate walks still cover the held particles' leaves, since the neighbour rung floor of the
+individual steps (`Hierarchical._floor`) reads their candidate lists.
 
 `timer`: None, or a callable timer(name, f, *args, **kwargs) through which every pass is
 called (per-pass timing, `benchmarks/step.py`).
@@ -34,7 +42,7 @@ from .pointwise import smoothing_length, zero_unless
 from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
-from .integrators.timestep import needed_rows_box
+from .integrators.timestep import needed_rows_box, neighbour_rows
 from .state import Derivs
 
 
@@ -91,6 +99,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     # the new values of the fields: into their own arrays when every row is new, else into
     # scratch that is merged into them for the active rows
     into = (lambda key: gas.output(key, ws)) if full else (lambda key: ws.array("blk_" + key, n))
+    own = force_rows = None
+    if gas.buffer is not None:   # the disc's own particles, and the rows whose forces are wanted
+        own = np.less(gas.buffer, 1, out=ws.array("own_rows", n, dtype=np.uint8))
+        force_rows = own if rows is None else np.logical_and(own, rows, out=ws.array("force_rows", n, dtype=np.uint8))
     h = smoothing_length(m, sigma, params.n_neighbours, params.h_max,
                          ws.array("h_first", n) if params.summation else gas.output("h", ws))
     need = None
@@ -99,6 +111,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         # Sigma of the neighbours of active particles, with a margin for the growth of h
         if not full:
             need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0 + SLACK, ws.array("need", n, dtype=np.uint8))
+        if own is not None:   # no density row of a held particle: its Sigma is reset below
+            need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)
         sig_new = timer("leaf_density", leaf_density, x, y, m, h, *nb, need,
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland)
@@ -112,15 +126,20 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         h = smoothing_length(m, sigma, params.n_neighbours, params.h_max, gas.output("h", ws))
         cand_walk = cand[0]
         cand = reuse_candidates(cand, x, y, h_old, h, SLACK, ws)
-        if not full and cand[0] is not cand_walk:   # h grew by more than SLACK: a new walk
+        if not full and own is None and cand[0] is not cand_walk:   # h grew by more than SLACK: a new walk
             need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
         gas.sigma = sigma
     else:
         cand = candidates(rows, x, y, h, 0.0, ws, timer)
-        if not full:
+        if not full and own is None:
             need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
     gas.h = h
+    if own is not None:   # flags for the rows near the force rows (their leaves' boxes), then the gradient
+        # rows: the force rows' neighbours only (module docstring)
+        need = needed_rows_box(force_rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
     nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
+    if own is not None:
+        need = neighbour_rows(force_rows, x, y, h, *nb, LEAF, ws.array("need_exact", n, dtype=np.uint8))
     want_gradient = needs_velocity_gradient(visc)
     cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
@@ -132,8 +151,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     dsigma, div, vgrad, xsph, n_nb = timer(
         "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, *nb, want_gradient, visc.xsph, need,
         out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph), wendland=wendland, cmat=cmat, tmat=tmat)
-    if not full:   # rows outside the support still enter the branch-free force sums (times 0)
+    if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
         zero_unless(need, div)
+    if own is not None:   # the held rows' continuity rate: not evaluated, 0 (their XSPH sums are 0)
+        zero_unless(own, dsigma)
     cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
                               (ws.array("cs", n), ws.array("pressure", n)))
     if visc.shear:
@@ -143,11 +164,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         tau[:] = 0.0
     gradv = corrected_gradient(vgrad, cmat, ws.array("gradv", 4 * n).reshape(4, n)) if visc.rav else None
     tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
-    force_rows = rows
-    if gas.buffer is not None:   # the held annuli need no force of their own (`physics/buffers.py`)
-        force_rows = np.less(gas.buffer, 1, out=ws.array("force_rows", n, dtype=np.uint8))
-        if rows is not None:
-            np.logical_and(force_rows, rows, out=force_rows)
+    if force_rows is None:   # the held annuli need no force of their own (`physics/buffers.py`)
+        force_rows = rows
     ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb, visc,
                          force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n).reshape(5, n)),
@@ -167,4 +185,4 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     body_accelerations(bodies, params.feels_gas, params.delta, x, y, m, roche)
     return Derivs(vx=vx, vy=vy, sigma=sigma, cs=cs, pressure=pressure, div=div, tau=tau, vsig=vsig, n_nb=n_nb,
                   nb=nb, eps2=eps2, roche=roche, xsph=xsph, gradv=gradv, tinv=tinv,
-                  rows=n if full else int(np.count_nonzero(need)))
+                  rows=n if need is None else int(np.count_nonzero(need)))

@@ -201,7 +201,7 @@ class Counters:
     updates: int = 0          # particle updates: force evaluations + closing kicks
     evaluations: int = 0      # force evaluations (global: one per step; individual: one per substep)
     woken: int = 0            # individual steps: particles woken by a faster neighbour
-    gradient_rows: int = 0    # individual steps: rows of the density and gradient passes
+    gradient_rows: int = 0    # individual steps: rows of the gradient pass (Derivs.rows)
     # CPU and wall time of the run loop, summed over every attempt (resumes included); not work,
     # so two runs that did the same work compare equal whatever they took
     cpu_seconds: float = field(default=0.0, compare=False)

@@ -156,6 +156,47 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
     return out
 
 
+NEIGHBOUR_MARGIN = 1e-6   # relative margin of `neighbour_rows` over the kernel support h_i + h_j
+
+
+@njit(cache=True)
+def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
+    """uint8 mask of the rows i with rows[i] != 0 and of their neighbours j, r_ij < (h_i + h_j)
+    (1 + NEIGHBOUR_MARGIN), among the particles of i's flagged candidate leaves (`leafpass.leaf_masks`,
+    whose flags must have been computed for these rows): the rows whose divergence, stress and
+    velocity gradient the force pass reads for the rows i (its sums run over the same flagged
+    leaves, and the kernel gradient is exactly 0 beyond h_i + h_j). Exact where `needed_rows_box`
+    is a superset from leaf boxes (a leaf of sparse disc particles and held ones spans far more
+    than their supports). Serial: out[j] is set from every row it neighbours. out: a uint8
+    buffer (n) to use instead of a new array."""
+    n = rows.size
+    n_leaf = cstart.size - 1
+    out = zeroed_mask(out, n)
+    grow = 1.0 + NEIGHBOUR_MARGIN
+    for leaf in range(n_leaf):
+        c0 = cstart[leaf]
+        n_c = cstart[leaf + 1] - c0
+        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+            if rows[i] == 0:
+                continue
+            out[i] = 1
+            xi = x[i]
+            yi = y[i]
+            hi = h[i]
+            row = leaf_size * c0 + (i - leaf * leaf_size) * n_c
+            for k in range(n_c):
+                if flags[row + k] == 0:
+                    continue
+                j0 = cleaf[c0 + k] * leaf_size
+                for j in range(j0, min(n, j0 + leaf_size)):
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    s = grow * (hi + h[j])
+                    if dx * dx + dy * dy < s * s:
+                        out[j] = 1
+    return out
+
+
 @njit(cache=True)
 def wake_up(wake, floor, rung, t0, t1, vx, vy, x, y, ax, ay, tnow, tick, cut):
     """The wake-up of `Simulation._new_rungs` in place, for the particles with wake[i]: the step
