@@ -2,7 +2,7 @@
 accreted most of the disc (a few hundred disc particles, ~2,000 held ones).
 
     python benchmarks/held_annuli.py --restart FILE [--params PARAMS] [--years 200]
-                                     [--baseline REV] [--profile-years 50]
+                                     [--baseline REV] [--profile-years 50] [--repeat 2]
 
 FILE: a restart file of a run with held annuli (params.yaml beside it unless --params).
 Prints
@@ -12,19 +12,18 @@ Prints
     (disc, held) per step;
   - the wall and CPU seconds of the same restart continued for --years of simulated time with
     the baseline revision (--baseline, default HEAD: the code before an uncommitted change; give
-    the commit before the change once it is committed) and with the current code, in one
-    process, one step of each in turn, and their ratio (then --repeat - 1 whole runs of each);
+    the commit before the change once it is committed) and with the current code, each in a
+    process of its own, --repeat rounds of baseline then current, and their ratios;
   - the agreement of the two end states on the disc particles (matched by pid): the max
     relative difference of the positions |dr| / r and of Sigma, h, vx, vy, and whether the
     particle sets are the same.
 Runs with NUMBA_NUM_THREADS as set in the environment (1 for the figures in the commit).
 
-Caveat (measured): with both packages in one process the dispatch of the current code's numba
-functions took the slow typeof path (32,000 Python-level typeof calls in 100 steps, absent in
-a process with one package), so the in-process ratio came out 0.99x while separate processes,
-one after the other, gave 12.68 s -> 9.32 s wall (1.36x) for the same 200 yr of the late
-migration_growing state. Trust the end-state agreement from here; time the two codes in
-separate processes (PYTHONPATH=<tree> python -c ... `advance`) for the speed-up.
+Each code runs in its own process because, with both packages in one process, the dispatch of
+the current code's numba functions took the slow typeof path (32,000 Python-level typeof calls
+in 100 steps, absent with one package), and an in-process ratio came out 0.99x where separate
+processes gave 12.68 s -> 9.32 s wall (1.36x) for the same 200 yr of the late
+migration_growing state.
 """
 import argparse
 import sys
@@ -125,37 +124,54 @@ def agreement(a, b):
     return out
 
 
+def worker(package, tree, restart, params, years, out):
+    """One code in a process of its own: warm up (compile) on a 2-yr continuation, then step a
+    fresh load of the restart for `years`; writes the disc particles' end state to `out` (npz)
+    and prints one JSON line with the wall and CPU seconds and the steps."""
+    import json
+    if tree:
+        sys.path.insert(0, tree)
+    advance(load(package, restart, params), 2.0)
+    sim = load(package, restart, params)
+    wall, steps = advance(sim, years)
+    state, t = disc_state(sim)
+    np.savez(out, t=t, **state)
+    print(json.dumps({"wall": wall, "cpu": advance.cpu, "steps": steps}), flush=True)
+
+
 def compare(restart, params, years, baseline, repeat):
-    """Both codes from the same restart, stepped alternately (one step of each in turn: the
-    dynamics are the same, so are their steps), with the wall and CPU seconds of each step
-    summed per code: drifts of the machine's speed (a loaded machine's share of a core varies by
-    +-30 % over minutes) fall on both alike. Then whole runs, one after the other (--repeat)."""
-    path = baseline_package(baseline)
-    sys.path.insert(0, str(path))
-    labels = (("sphcore_baseline", "baseline"), ("sphcore", "current"))
-    for pkg, lab in labels:   # compile / warm up both first
-        advance(load(pkg, restart, params), 2.0)
-    sims = {lab: load(pkg, restart, params) for pkg, lab in labels}
-    t = _util.Timer()
-    t_end = sims["current"].t + years * sims["current"].params.output.time_unit
-    while any(s.t < t_end and s.gas.n for s in sims.values()):
-        for lab, sim in sims.items():
-            if sim.t < t_end and sim.gas.n:
-                t.time(lab, sim.step)
-                sim.recorder.due(sim)
-    steps = {lab: sim.step_count for lab, sim in sims.items()}
-    wb, wc, cb, cc = t.wall["baseline"], t.wall["current"], t.cpu["baseline"], t.cpu["current"]
-    print(f"alternated steps, {years:g} yr ({steps['baseline'] - steps['current']} steps apart at the end): "
-          f"baseline ({baseline}) {wb:.2f} s wall {cb:.2f} s CPU, current (working tree) {wc:.2f} s wall "
-          f"{cc:.2f} s CPU: speed-up {wb / wc:.2f}x wall, {cb / cc:.2f}x CPU (load {_util.load_average():.2f})",
-          flush=True)
-    ends = {lab: disc_state(sim) for lab, sim in sims.items()}
-    for rep in range(repeat - 1):
-        for pkg, lab in labels:
-            sim = load(pkg, restart, params)
-            wall, n_steps = advance(sim, years)
-            print(f"{lab:9s} alone: {years:g} yr, {n_steps} steps in {wall:.2f} s wall, {advance.cpu:.2f} s CPU "
-                  f"(load {_util.load_average():.2f})", flush=True)
+    """The baseline revision and the current code, each in a process of its own (one package
+    per process: with both in one, numba's dispatch of the second took a slow path and the
+    ratio came out biased), one after the other, `repeat` rounds of baseline-then-current; a
+    drift of the machine's speed shows as the spread of the rounds' ratios. Then the agreement
+    of the two codes' end states on the disc particles."""
+    import json
+    import subprocess
+    import tempfile
+    tree = str(baseline_package(baseline))
+    work = Path(tempfile.mkdtemp(prefix="held_annuli_"))
+    codes = (("sphcore_baseline", tree, "baseline"), ("sphcore", "", "current"))
+    times = {lab: [] for _, _, lab in codes}
+    for rep in range(repeat):
+        for package, path, lab in codes:
+            out = work / f"{lab}.npz"
+            cmd = [sys.executable, __file__, "--restart", restart, "--params", params, "--years", str(years),
+                   "--worker", package, "--tree", path, "--out", str(out)]
+            res = subprocess.run(cmd, capture_output=True, text=True, cwd=_util.ROOT)
+            if res.returncode:
+                raise SystemExit(f"{lab} worker failed:\n{res.stderr}")
+            rec = json.loads(res.stdout.strip().splitlines()[-1])
+            times[lab].append(rec)
+            print(f"round {rep + 1} {lab:9s}: {years:g} yr, {rec['steps']} steps in {rec['wall']:.2f} s wall, "
+                  f"{rec['cpu']:.2f} s CPU (load {_util.load_average():.2f})", flush=True)
+    for kind in ("wall", "cpu"):
+        ratios = [b[kind] / c[kind] for b, c in zip(times["baseline"], times["current"])]
+        print(f"speed-up baseline ({baseline}) / current, {kind}: " + ", ".join(f"{r:.2f}x" for r in ratios)
+              + f" (median {np.median(ratios):.2f}x over {len(ratios)} rounds)")
+    ends = {}
+    for _, _, lab in codes:
+        z = np.load(work / f"{lab}.npz")
+        ends[lab] = ({k: z[k] for k in ("pid", "x", "y", "vx", "vy", "sigma", "h")}, float(z["t"]))
     ag = agreement(ends["baseline"], ends["current"])
     print(f"end states (disc particles): same particles {ag['same_particles']} {ag['n_disc']}, same time "
           f"{ag['same_time']}; max relative difference: position {ag['pos']:.3g}, velocity {ag['vel']:.3g}, "
@@ -169,10 +185,16 @@ def main():
     ap.add_argument("--years", type=float, default=200.0)
     ap.add_argument("--profile-years", type=float, default=50.0)
     ap.add_argument("--baseline", default="HEAD")
-    ap.add_argument("--repeat", type=int, default=1, help="1 + whole runs of each after the alternated one")
+    ap.add_argument("--repeat", type=int, default=2, help="rounds of baseline-then-current, each in its own process")
     ap.add_argument("--skip", choices=("profile", "compare"), default=None)
+    ap.add_argument("--worker", default="", help=argparse.SUPPRESS)   # package name, in a subprocess
+    ap.add_argument("--tree", default="", help=argparse.SUPPRESS)     # directory holding it
+    ap.add_argument("--out", default="", help=argparse.SUPPRESS)      # its end state (npz)
     a = ap.parse_args()
     params = a.params or str(Path(a.restart).parent / "params.yaml")
+    if a.worker:
+        worker(a.worker, a.tree, a.restart, params, a.years, a.out)
+        return
     if a.skip != "profile":
         profile(a.restart, params, a.profile_years)
     if a.skip != "compare":
