@@ -50,7 +50,7 @@ bench: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/allocation.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/run_time_vs_error.py
 
-# Stability stress tests (issue 5): results/stress/*.csv and summary.md; tables in docs/STABILITY.md
+# Stability stress tests: results/stress/*.csv and summary.md; tables in docs/STABILITY.md
 .PHONY: stress
 stress: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache CORES=$(CORES) $(BIN)/python benchmarks/stress.py --jobs $(CORES)

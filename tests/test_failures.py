@@ -1,4 +1,4 @@
-"""Failure handling (issue 5): a failing run stops at once naming the step, time, particle and
+"""Failure handling: a failing run stops at once naming the step, time, particle and
 term, keeps the last good restart file untouched, and a writer killed mid-write leaves no
 corrupt restart file under its final name.
 

@@ -1,5 +1,5 @@
-"""The bands of issue 13 (workflow/scripts/verdicts.py) on synthetic numbers: a pass, a fail and an
-n.a. case for every band, the band edges exactly as the issue states them, and the helpers
+"""The headline bands (workflow/scripts/verdicts.py) on synthetic numbers: a pass, a fail and an
+n.a. case for every band, the band edges exactly as stated in the band table, and the helpers
 (gap width, resonance capture, the count line)."""
 import math
 import sys

@@ -1,4 +1,4 @@
-# The headline numbers of Schäfer et al. (2004) beside this workflow's values, each band of issue 13
+# The headline numbers of Schäfer et al. (2004) beside this workflow's values, each headline band
 # with a verdict (pass / fail / n.a.; workflow/scripts/verdicts.py).
 
 SUMMARY_RUNS = STUDY.summary_runs  # the gap sweeps, the migration and two-planet runs, the rings

@@ -1,5 +1,5 @@
 """Rule summary: each headline number of the paper beside this workflow's value (md + csv), and a
-verdict (pass / fail / n.a.) against the bands of issue 13 (workflow/scripts/verdicts.py).
+verdict (pass / fail / n.a.) against the headline bands (workflow/scripts/verdicts.py).
 
 Every planet quantity is relative to the star: a and e are the osculating elements relative to
 the star, r_planet the distance to the star (sphcore.collect); the profiles are centred on the
@@ -368,7 +368,7 @@ def write(rows, D, P, md_path, csv_path, title="Headline numbers: paper vs this 
     with open(md_path, "w") as fh:
         fh.write(f"# {title}\n\n{preface}Profile `{P.profile}`: {P.profile_description}. "
                  f"sphcore {version}.\n\n{line}\n\n"
-                 "Verdicts against the bands of issue 13 (workflow/scripts/verdicts.py): n.a. when the run a band "
+                 "Verdicts against the headline bands (workflow/scripts/verdicts.py): n.a. when the run a band "
                  "needs ends before the band's time (the value at the run's end is then in the note, not judged); "
                  "rows without a band are n.a. with the note 'no band'. Planet quantities are relative to the star; "
                  "migration and two-planet times are in yr since the release.\n\n")

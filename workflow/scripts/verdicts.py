@@ -1,4 +1,4 @@
-"""The bands of issue 13: each headline result of Schäfer et al. (2004) checked against a band.
+"""Each headline result of Schäfer et al. (2004) checked against a band.
 
 Pure Python (no numpy, no Snakemake): every band is a function of plain numbers (or lists of
 numbers) that returns a Verdict (verdict, measured), `verdict` one of "pass", "fail", "n.a." and
@@ -12,7 +12,7 @@ Rules shared by all bands:
 - n.a. too for a value given as None: the run that measures it is not part of the study.
 - a measured value that is not a finite number (nan: nothing to measure, e.g. no profile bin
   at the radius) fails: a band cannot pass on missing data.
-- the bands are copied from the issue; none is loosened. Where a band speaks of "the migration
+- the bands are the project's fixed acceptance criteria; none is loosened to make a run pass. Where a band speaks of "the migration
   run", both branches (fixed and growing mass) must satisfy it, as the paper reports both.
 
 BANDS lists each band's figure, quantity, band text and paper value (in the order of the
