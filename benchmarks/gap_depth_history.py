@@ -34,7 +34,6 @@ sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
 import summary  # noqa: E402  (the summary's depth measure)
 
 from sphcore import analytic, units  # noqa: E402
-from sphcore.initial import initial_h  # noqa: E402
 
 TIMES = (10, 20, 40, 60, 80, 100)   # orbits at 5.2 AU
 
@@ -45,8 +44,7 @@ def alpha_of(cfg, r=5.2):
 
 
 def run_resolutions(params, ns, orbits, jobs):
-    """The set-up of `params` at each N for `orbits` orbits, collected; returns the directory of
-    the collected files."""
+    """The set-up of `params` at each N for `orbits` orbits, collected; returns the collected files."""
     base = yaml.safe_load(Path(params).read_text())
     if base.get("setup", "disc") != "disc":
         raise SystemExit(f"--params: {params} is not a disc set-up (setup: {base.get('setup')})")
@@ -66,9 +64,9 @@ def run_resolutions(params, ns, orbits, jobs):
         subprocess.run([sys.executable, "-m", "sphcore.collect", str(final), str(collected / f"{cfg['name']}.nc")],
                        stdout=subprocess.DEVNULL, check=True)
         print(f"N = {n}: {orbits:g} orbits done ({d / 'run.log'})", file=sys.stderr, flush=True)
+        return collected / f"{cfg['name']}.nc"
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        list(pool.map(one, ns))
-    return collected
+        return list(pool.map(one, ns))
 
 
 def main():
@@ -82,9 +80,7 @@ def main():
     a = ap.parse_args()
     if bool(a.params) != bool(a.n):
         raise SystemExit("--params and --n go together")
-    if a.params:
-        a.collected = str(run_resolutions(a.params, a.n, a.orbits, a.jobs))
-    files = sorted(Path(a.collected).glob("gap_*.nc"))
+    files = run_resolutions(a.params, a.n, a.orbits, a.jobs) if a.params else sorted(Path(a.collected).glob("gap_*.nc"))
     if not files:
         raise SystemExit(f"--collected: no gap_*.nc in {a.collected} (run the workflow first)")
     print("| run | N | h/H at 5.2 AU | " + " | ".join(f"{t} orb" for t in TIMES)
@@ -93,9 +89,9 @@ def main():
     for path in files:
         ds = xr.open_dataset(path)
         cfg = yaml.safe_load(ds.attrs["config"])
-        depths = [summary.depth_at(ds, t)[0] for t in TIMES]
         t_prof = ds["time_profile_orbits"].values
         d_all = np.array([summary.depth_at(ds, t)[0] for t in t_prof])
+        depths = [d_all[summary.nearest_time(t_prof, t)] for t in TIMES]
         sel = t_prof >= a.from_orbits
         d_inf = tau = float("nan")
         try:
@@ -112,9 +108,7 @@ def main():
         q = cfg["planets"][0]["mass"] * units.MJUP_MSUN / cfg.get("star_mass", 1.0)
         k_needed = (1.0 / d_inf - 1.0) / 0.04 if d_inf > 0 else float("nan")
         alpha_needed = q * q * h ** -5 / k_needed if k_needed > 0 else float("nan")
-        d, nb = cfg["disc"], cfg["sph"]["n_neighbours"]
-        h_over_H = initial_h(5.2, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nb) / (h * 5.2)
-        print(f"| {path.stem} | {d['n_particles']} | {h_over_H:.2f} | " + " | ".join(f"{x:.3f}" for x in depths)
+        print(f"| {path.stem} | {cfg['disc']['n_particles']} | {summary.h_over_H(cfg):.2f} | " + " | ".join(f"{x:.3f}" for x in depths)
               + f" | {d_inf:.3f} | {tau:.0f} | {alpha_needed:.3g} | {alpha_of(cfg):.3g} |")
 
 

@@ -36,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 from step import baseline_package  # noqa: E402
 
+DISC_FIELDS = ("pid", "x", "y", "vx", "vy", "sigma", "h")   # the end state compared between the codes
 PASSES = ("reorder", "leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor",
           "leaf_force", "gas_accel_from_bodies", "particle_timesteps")
 
@@ -105,7 +106,7 @@ def profile(restart, params, years):
 def disc_state(sim):
     g = sim.gas
     own = g.buffer == 0
-    return {k: getattr(g, k)[own].copy() for k in ("pid", "x", "y", "vx", "vy", "sigma", "h")}, sim.t
+    return {k: getattr(g, k)[own].copy() for k in DISC_FIELDS}, sim.t
 
 
 def agreement(a, b):
@@ -171,7 +172,7 @@ def compare(restart, params, years, baseline, repeat):
     ends = {}
     for _, _, lab in codes:
         z = np.load(work / f"{lab}.npz")
-        ends[lab] = ({k: z[k] for k in ("pid", "x", "y", "vx", "vy", "sigma", "h")}, float(z["t"]))
+        ends[lab] = ({k: z[k] for k in DISC_FIELDS}, float(z["t"]))
     ag = agreement(ends["baseline"], ends["current"])
     print(f"end states (disc particles): same particles {ag['same_particles']} {ag['n_disc']}, same time "
           f"{ag['same_time']}; max relative difference: position {ag['pos']:.3g}, velocity {ag['vel']:.3g}, "

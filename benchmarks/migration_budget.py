@@ -55,17 +55,15 @@ class Budget:
     def __init__(self, sim, k=1):
         self.k = k
         self.dl_acc = 0.0       # sum of the jumps of L_p at accretion
-        self.dm_acc = 0.0       # accreted mass
         self.l_gas = 0.0        # the accreted gas's own angular momentum about the star
         self.vel = None
         plain = sim.remove_particles
 
         def remove(vel=None):
             self.vel = vel
-            l0, m0 = planet_lz(sim.bodies, k), float(sim.bodies.m[k])
+            l0 = planet_lz(sim.bodies, k)
             plain(vel)
             self.dl_acc += planet_lz(sim.bodies, k) - l0
-            self.dm_acc += float(sim.bodies.m[k]) - m0
         sim.remove_particles = remove
         sim.hooks.on_removal.append(self.on_removal)
 
@@ -92,7 +90,8 @@ def main():
     from sphcore.simulation import Simulation
     cfg = config.load_config(a.params)
     sim = Simulation.init_from(io.read_verified(a.init), cfg, log=lambda m: None)
-    if not any(pl.accretion == "growing" and pl.orbit == "free" for pl in sim.params.planets):
+    pl = sim.params.planets[0] if sim.params.planets else None
+    if pl is None or pl.accretion != "growing" or pl.orbit != "free":
         raise SystemExit(f"{a.params}: planets[0] must have orbit: free and accretion: growing")
     k = 1
     yr = sim.params.output.time_unit
@@ -137,7 +136,8 @@ def main():
     def write_last():
         """Each sample goes to the CSV as it is taken: a stopped run keeps what it measured."""
         with out.open("a") as f:
-            f.write(",".join(repr(float(rows[-1][k])) for k in keys) + "\n")
+            f.write(",".join(str(v) if isinstance(v, int) else repr(float(v))
+                             for v in (rows[-1][key] for key in keys)) + "\n")
 
     sample()
     write_last()

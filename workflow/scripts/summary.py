@@ -58,6 +58,14 @@ def fl(v):
     return float(v)
 
 
+def h_over_H(cfg, r=5.2):
+    """The initial smoothing length of a run's power-law disc at r [AU] over the scale height
+    there (sphcore.initial.initial_h); cfg: the run's configuration (its `config` attribute)."""
+    d = cfg["disc"]
+    h = initial_h(r, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], cfg["sph"]["n_neighbours"])
+    return h / (cfg["eos"]["h_over_r"] * r)
+
+
 def nearest_time(t, target):
     """Index of the output nearest `target`, never past the end."""
     t = np.asarray(t)
@@ -392,10 +400,8 @@ def write(rows, D, P, md_path, csv_path, title="Headline numbers: paper vs this 
                 fh.write(f"| {name} | {c.get('scheme', '?')} | ring | {c['ring']['n_particles']} | {nb} | - | {steps} | "
                          f"{ds.attrs.get('steps', '?')} | {hours} |\n")
                 continue
-            h = initial_h(5.2, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nb)
-            h_over_H = h / (c["eos"]["h_over_r"] * 5.2)
             fh.write(f"| {name} | {c.get('scheme', '?')} | {d['r_in']:g}-{d['r_out']:g} AU | {d['n_particles']} | {nb} | "
-                     f"{h_over_H:.2f} | {steps} | {ds.attrs.get('steps', '?')} | {hours} |\n")
+                     f"{h_over_H(c):.2f} | {steps} | {ds.attrs.get('steps', '?')} | {hours} |\n")
 
 
 if "snakemake" in globals():  # rule summary
