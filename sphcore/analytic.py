@@ -2,8 +2,12 @@
 
 These are the independent checks listed in docs/physics.md: the Lynden-Bell & Pringle (1974)
 viscous ring, the Eggleton (1983) Roche-lobe radius, the type II migration rate
-3 nu / (2 r), the Kanagawa et al. (2015) gap depth, and an exact two-body Kepler orbit.
+3 nu / (2 r), the Kanagawa et al. (2015) gap depth, and an exact two-body Kepler orbit and
+its inverse (the osculating elements), and the pressure-corrected circular velocity of a
+power-law disc.
 """
+from collections import namedtuple
+
 import numpy as np
 from scipy.special import ive
 
@@ -17,6 +21,9 @@ __all__ = [
     "alpha_from_nu",
     "solve_kepler",
     "kepler_orbit",
+    "OrbitalElements",
+    "orbital_elements",
+    "equilibrium_v_phi",
 ]
 
 
@@ -154,3 +161,53 @@ def kepler_orbit(a, e, m_total, t, pomega=0.0, t_peri=0.0):
     vyp = fac * sq * cos_e
     c, s = np.cos(pomega), np.sin(pomega)
     return (c * xp - s * yp, s * xp + c * yp, c * vxp - s * vyp, s * vxp + c * vyp)
+
+
+# ----------------------------------------------------------------------------- orbits and discs
+OrbitalElements = namedtuple("OrbitalElements", ["a", "e", "pomega", "f", "mean_longitude"])
+
+
+def orbital_elements(dx, dy, dvx, dvy, mu):
+    """Osculating planar Kepler elements relative to the star (vectorised).
+
+    dx, dy, dvx, dvy: body minus star; mu = G (M_star + m_p).  With r = |dr|, v = |dv|,
+    h_z = dx dvy - dy dvx:
+        a = 1 / (2/r - v^2/mu)                       (vis-viva; a < 0 if unbound)
+        e_vec = ((v^2 - mu/r) dr - (dr . dv) dv) / mu, e = |e_vec|
+        pomega = atan2(e_y, e_x)                     (longitude of pericentre; for a planar
+                                                      prograde orbit = argument of pericentre
+                                                      with Omega = 0)
+        f = angle(dr) - pomega  (true anomaly; sense reversed for retrograde h_z < 0)
+        mean longitude l = pomega + M, M = E - e sin E, E = 2 atan(sqrt((1-e)/(1+e)) tan(f/2))
+                                                     (NaN when e >= 1)
+    Angles in [0, 2 pi).  For e -> 0 pomega and f are ill-defined individually but l is not.
+    Returns an OrbitalElements namedtuple (a, e, pomega, f, mean_longitude).
+    """
+    dx, dy, dvx, dvy = (np.asarray(v, dtype=np.float64) for v in (dx, dy, dvx, dvy))
+    r = np.hypot(dx, dy)
+    v2 = dvx * dvx + dvy * dvy
+    rv = dx * dvx + dy * dvy
+    a = 1.0 / (2.0 / r - v2 / mu)
+    c1 = (v2 - mu / r) / mu
+    ex = c1 * dx - rv * dvx / mu
+    ey = c1 * dy - rv * dvy / mu
+    e = np.hypot(ex, ey)
+    pomega = np.mod(np.arctan2(ey, ex), 2.0 * np.pi)
+    hz = dx * dvy - dy * dvx
+    sense = np.where(hz >= 0.0, 1.0, -1.0)
+    f = np.mod(sense * (np.arctan2(dy, dx) - pomega), 2.0 * np.pi)
+    with np.errstate(invalid="ignore"):
+        ecc_anom = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(0.5 * f))
+        mean_anom = ecc_anom - e * np.sin(ecc_anom)
+        lam = np.where(e < 1.0, np.mod(pomega + sense * mean_anom, 2.0 * np.pi), np.nan)
+    return OrbitalElements(a, e, pomega, f, lam)
+
+
+def equilibrium_v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
+    """v_phi^2 = v_kep^2 + (r/Sigma) dp/dr, p = cs^2 Sigma, cs = (H/r) v_kep, which for the
+    locally isothermal cs^2 ~ 1/r gives v_phi^2 = v_kep^2 (1 + (H/r)^2 (dlnSigma/dlnr - 1))
+    (clipped at 0).  Without correction v_phi = v_kep = sqrt(G m_star / r)."""
+    v_kep2 = m_star / r
+    if not pressure_corrected:
+        return np.sqrt(v_kep2)
+    return np.sqrt(np.maximum(v_kep2 * (1.0 + h_over_r ** 2 * (dlog_sigma - 1.0)), 0.0))

@@ -3,16 +3,18 @@
 Gas: float64 arrays x, y, vx, vy, m (and sigma, h).  Bodies: arrays bx, by, bvx, bvy, bm of
 length 1 + n_planets, index 0 the star.
 """
-from collections import namedtuple
+import math
 
 import numpy as np
 from numba import njit
 
+from .analytic import OrbitalElements, orbital_elements  # noqa: F401  (the Kepler relation lives in analytic)
 from .sph.kernels import w_m4
 
 __all__ = [
     "azimuthal_profile",
     "azimuthal_profile_sph",
+    "azimuthal_profile_kernel",
     "bin_centres",
     "sigma_map",
     "OrbitalElements",
@@ -62,6 +64,43 @@ def azimuthal_profile_sph(x, y, sigma, r_edges, centre=(0.0, 0.0)):
     count, _ = np.histogram(r, bins=r_edges)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+@njit(cache=True)
+def _ring_mean_scatter(rho, m, h, r_eval, n_phi):
+    out = np.zeros(r_eval.shape[0])
+    for j in range(rho.shape[0]):
+        rj, hj = rho[j], h[j]
+        for k in range(r_eval.shape[0]):
+            r = r_eval[k]
+            if abs(r - rj) >= 2.0 * hj:
+                continue
+            # the arc of the circle of radius r inside the particle's support: |phi| < phi_max
+            c = (r * r + rj * rj - 4.0 * hj * hj) / (2.0 * r * rj) if r * rj > 0.0 else -1.0
+            phi_max = np.pi if c <= -1.0 else np.arccos(min(c, 1.0))
+            dphi = phi_max / n_phi
+            acc = 0.0
+            for i in range(n_phi):            # midpoint rule over [0, phi_max], both sides by symmetry
+                phi = (i + 0.5) * dphi
+                acc += w_m4(math.sqrt(max(r * r + rj * rj - 2.0 * r * rj * math.cos(phi), 0.0)), hj)
+            out[k] += m[j] * acc * dphi / np.pi
+    return out
+
+
+def azimuthal_profile_kernel(x, y, m, h, r_eval, centre=(0.0, 0.0), n_phi=32):
+    """The azimuthal mean of the SPH surface density field at the radii r_eval,
+
+        <Sigma>(r) = 1/(2 pi) int dphi sum_j m_j W(|r e(phi) - r_j|, h_j)
+                   = sum_j m_j (1/pi) int_0^phi_max W(sqrt(r^2 + rho_j^2 - 2 r rho_j cos phi), h_j) dphi,
+
+    rho_j = |r_j - centre|, phi_max the half-arc of the circle inside the support 2 h_j (M4
+    kernel, midpoint rule with n_phi points on the arc). Unlike the mass in annuli it does not
+    alias the initial ring lattice against the bins (each particle's mass is spread over its
+    kernel, as in the SPH sums), and it conserves mass: int 2 pi r <Sigma> dr = sum_j m_j when
+    the r_eval span every particle's support (to the quadrature's accuracy)."""
+    rho = _radii(x, y, centre)
+    return _ring_mean_scatter(rho, np.asarray(m, dtype=np.float64), np.asarray(h, dtype=np.float64),
+                              np.asarray(r_eval, dtype=np.float64), int(n_phi))
 
 
 # ----------------------------------------------------------------------------- maps
@@ -116,45 +155,6 @@ def sigma_map(x, y, m, h, extent, n_pix):
 
 
 # ----------------------------------------------------------------------------- orbits
-OrbitalElements = namedtuple("OrbitalElements", ["a", "e", "pomega", "f", "mean_longitude"])
-
-
-def orbital_elements(dx, dy, dvx, dvy, mu):
-    """Osculating planar Kepler elements relative to the star (vectorised).
-
-    dx, dy, dvx, dvy: body minus star; mu = G (M_star + m_p).  With r = |dr|, v = |dv|,
-    h_z = dx dvy - dy dvx:
-        a = 1 / (2/r - v^2/mu)                       (vis-viva; a < 0 if unbound)
-        e_vec = ((v^2 - mu/r) dr - (dr . dv) dv) / mu, e = |e_vec|
-        pomega = atan2(e_y, e_x)                     (longitude of pericentre; for a planar
-                                                      prograde orbit = argument of pericentre
-                                                      with Omega = 0)
-        f = angle(dr) - pomega  (true anomaly; sense reversed for retrograde h_z < 0)
-        mean longitude l = pomega + M, M = E - e sin E, E = 2 atan(sqrt((1-e)/(1+e)) tan(f/2))
-                                                     (NaN when e >= 1)
-    Angles in [0, 2 pi).  For e -> 0 pomega and f are ill-defined individually but l is not.
-    Returns an OrbitalElements namedtuple (a, e, pomega, f, mean_longitude).
-    """
-    dx, dy, dvx, dvy = (np.asarray(v, dtype=np.float64) for v in (dx, dy, dvx, dvy))
-    r = np.hypot(dx, dy)
-    v2 = dvx * dvx + dvy * dvy
-    rv = dx * dvx + dy * dvy
-    a = 1.0 / (2.0 / r - v2 / mu)
-    c1 = (v2 - mu / r) / mu
-    ex = c1 * dx - rv * dvx / mu
-    ey = c1 * dy - rv * dvy / mu
-    e = np.hypot(ex, ey)
-    pomega = np.mod(np.arctan2(ey, ex), 2.0 * np.pi)
-    hz = dx * dvy - dy * dvx
-    sense = np.where(hz >= 0.0, 1.0, -1.0)
-    f = np.mod(sense * (np.arctan2(dy, dx) - pomega), 2.0 * np.pi)
-    with np.errstate(invalid="ignore"):
-        ecc_anom = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(0.5 * f))
-        mean_anom = ecc_anom - e * np.sin(ecc_anom)
-        lam = np.where(e < 1.0, np.mod(pomega + sense * mean_anom, 2.0 * np.pi), np.nan)
-    return OrbitalElements(a, e, pomega, f, lam)
-
-
 # ----------------------------------------------------------------------------- conserved
 def disc_mass(m):
     """Total gas mass sum_j m_j."""

@@ -20,7 +20,7 @@ numpy Generator.  Finally the particle masses are set to M_total / N so the tota
 """
 import numpy as np
 
-from .analytic import viscous_ring_dlog_sigma, viscous_ring_sigma
+from .analytic import equilibrium_v_phi, viscous_ring_dlog_sigma, viscous_ring_sigma
 
 __all__ = [
     "power_law_sigma0",
@@ -102,16 +102,6 @@ def _assemble(r, phi, m_each, sigma, v_phi, n_neighbours):
     }
 
 
-def _v_phi(r, m_star, h_over_r, dlog_sigma, pressure_corrected):
-    """v_phi^2 = v_kep^2 + (r/Sigma) dp/dr, p = cs^2 Sigma, cs = (H/r) v_kep, which for the
-    locally isothermal cs^2 ~ 1/r gives v_phi^2 = v_kep^2 (1 + (H/r)^2 (dlnSigma/dlnr - 1))
-    (clipped at 0).  Without correction v_phi = v_kep = sqrt(G m_star / r)."""
-    v_kep2 = m_star / r
-    if not pressure_corrected:
-        return np.sqrt(v_kep2)
-    return np.sqrt(np.maximum(v_kep2 * (1.0 + h_over_r ** 2 * (dlog_sigma - 1.0)), 0.0))
-
-
 def initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours):
     """The initial smoothing length of the power-law disc at radius r (`_assemble`): n_neighbours
     particles of mass disc_mass / n inside 2h, h = sqrt(N_nb m / (pi Sigma(r))) / 2."""
@@ -161,7 +151,7 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
         int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
     r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
     r, phi = _place_rings(r_ring, n_ring, rng)
-    v_phi = _v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
+    v_phi = equilibrium_v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
     out = _assemble(r, phi, m_each, sig(r), v_phi, n_neighbours)
     if buffer > 0.0:
         out["buffer"] = ((r < r_in) | (r > r_out)).astype(np.uint8)
@@ -188,7 +178,7 @@ def ring_particles(n, tau0, r_min, r_max, ring_mass, r0, m_star, h_over_r, seed=
     r_ring, n_ring, total = _ring_lattice(sig, r_min * r0, r_max * r0, int(n))
     r, phi = _place_rings(r_ring, n_ring, rng)
     dlog = viscous_ring_dlog_sigma(r / r0, tau0) if pressure_corrected else 0.0
-    v_phi = _v_phi(r, m_star, h_over_r, dlog, pressure_corrected)
+    v_phi = equilibrium_v_phi(r, m_star, h_over_r, dlog, pressure_corrected)
     return _assemble(r, phi, total / r.size, sig(r), v_phi, n_neighbours)
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import analytic, diagnostics
+from . import analytic
 from .pointwise import compact, gathered
 from .sph.neighbours import hilbert_order
 
@@ -131,7 +131,7 @@ class Bodies:
             dx, dy = self.x[k] - self.x[0], self.y[k] - self.y[0]
             dvx, dvy = self.vx[k] - self.vx[0], self.vy[k] - self.vy[0]
             mu = self.m[0] + self.m[k]
-            el = diagnostics.orbital_elements(dx, dy, dvx, dvy, mu)
+            el = analytic.orbital_elements(dx, dy, dvx, dvy, mu)
             a, e = float(el.a), float(el.e)
             # time since pericentre from the mean anomaly
             mean_anom = (float(el.mean_longitude) - float(el.pomega)) % (2 * math.pi) if e > 1e-12 else \
@@ -162,7 +162,7 @@ class Bodies:
         """Osculating (a, e) of each planet relative to the star."""
         dx, dy = self.x[1:] - self.x[0], self.y[1:] - self.y[0]
         dvx, dvy = self.vx[1:] - self.vx[0], self.vy[1:] - self.vy[0]
-        el = diagnostics.orbital_elements(dx, dy, dvx, dvy, self.m[0] + self.m[1:])
+        el = analytic.orbital_elements(dx, dy, dvx, dvy, self.m[0] + self.m[1:])
         return np.atleast_1d(el.a), np.atleast_1d(el.e)
 
 

@@ -4,10 +4,10 @@ import pytest
 
 from sphcore import units
 from sphcore.analytic import kepler_orbit
-from sphcore.diagnostics import (angular_momentum, azimuthal_profile, azimuthal_profile_sph,
+from sphcore.diagnostics import (angular_momentum, azimuthal_profile, azimuthal_profile_kernel, azimuthal_profile_sph,
                                  bin_centres, disc_mass, linear_momentum,
                                  mass_budget, orbital_elements, sigma_map)
-from sphcore.initial import disc_particles, power_law_sigma0
+from sphcore.initial import disc_particles, power_law_sigma, power_law_sigma0
 
 DISC = dict(r_in=1.0, r_out=10.0, disc_mass=0.01, slope=0.75, m_star=1.0, h_over_r=0.05)
 
@@ -182,3 +182,21 @@ def test_disc_mass_and_budget():
     assert abs(b["residual"]) < 1e-17 and abs(b["relative_residual"]) < 1e-14
     b = mass_budget(0.006, 1e-3, 2e-3, 5e-4, 0.01)      # a scalar for one planet
     assert b["residual"] == pytest.approx(5e-4, rel=1e-12)
+
+
+def test_kernel_profile_keeps_mass_and_does_not_alias_the_ring_lattice():
+    """The azimuthal mean of the SPH field on the initial ring lattice (3000 particles, 30
+    neighbours: h/H ~ 2.4 at 5 AU) is the power law to 0.4 % in 3-8 AU (measured 0.0042; the
+    quadrature and the lattice's own scatter), and int 2 pi r <Sigma> dr is the particles' mass
+    to 3e-8 (measured; 1e-6 asserted). The mass in 40 annuli over the same radii, narrower than
+    the ring spacing there, is off by up to 1.9x (the rings alias against the bins)."""
+    g = disc_particles(3000, seed=1, n_neighbours=30, **DISC)
+    r = np.linspace(0.1, 12.0, 400)
+    s = azimuthal_profile_kernel(g["x"], g["y"], g["m"], g["h"], r)
+    assert abs(np.trapezoid(2 * np.pi * r * s, r) / g["m"].sum() - 1.0) < 1e-6
+    r_eval = np.linspace(3.0, 8.0, 41)
+    f = azimuthal_profile_kernel(g["x"], g["y"], g["m"], g["h"], r_eval) / power_law_sigma(r_eval, 0.01, 1.0, 10.0, 0.75)
+    assert np.abs(f - 1.0).max() < 0.01
+    edges = np.linspace(3.0, 8.0, 41)
+    f_bins = azimuthal_profile(g["x"], g["y"], g["m"], edges) / power_law_sigma(bin_centres(edges), 0.01, 1.0, 10.0, 0.75)
+    assert np.abs(f_bins - 1.0).max() > 0.5

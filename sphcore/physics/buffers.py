@@ -19,7 +19,7 @@ the ghost cells of a grid code do).
 """
 import numpy as np
 
-from ..initial import _v_phi   # noqa: F401  (the equilibrium v_phi of the initial conditions)
+from ..analytic import equilibrium_v_phi
 
 
 def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
@@ -27,7 +27,7 @@ def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
     held = gas.buffer != 0
     dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
     r0 = np.hypot(dx, dy)
-    omega = _v_phi(r0, m_star, h_over_r, -float(slope), True) / r0
+    omega = equilibrium_v_phi(r0, m_star, h_over_r, -float(slope), True) / r0
     gas.b_r = np.where(held, r0, 0.0)
     gas.b_omega = np.where(held, omega, 0.0)
     gas.b_phase = np.where(held, np.arctan2(dy, dx) - omega * t, 0.0)
