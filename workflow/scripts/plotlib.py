@@ -1,4 +1,4 @@
-"""Shared helpers of the figure scripts: read collected files, pick times, polar maps, the ring."""
+"""Shared helpers of the figure scripts: read collected files, pick times, face-on maps, the ring."""
 import os
 import sys
 
@@ -57,60 +57,80 @@ def save(fig, sm, ds=None):
 
 
 def roche_radius(m_mjup, a, m_star=1.0):
-    q = m_mjup * MJUP_MSUN / m_star
-    return 0.49 * q ** (2 / 3) / (0.6 * q ** (2 / 3) + np.log1p(q ** (1 / 3))) * a
+    """Roche-lobe radius [AU] of a planet of m_mjup Jupiter masses at distance a [AU] from a star of
+    m_star [Msun]: the code's Eggleton (1983) radius (paper eq. 24, sphcore.analytic)."""
+    from sphcore.analytic import eggleton_roche_radius
+
+    return float(eggleton_roche_radius(m_mjup * MJUP_MSUN / m_star, a))
 
 
-def planet_at(ds, t_yr, k=0):
-    """(x, y, mass) of planet k at the record nearest t_yr, x and y in the frame of the maps
-    (inertial; the collected positions are relative to the star)."""
-    i = nearest(ds["time"].values, t_yr)
-    return (float(ds["x_planet"][i, k] + ds["star_x"][i]), float(ds["y_planet"][i, k] + ds["star_y"][i]),
-            float(ds["mass"][i, k]))
-
-
-def polar_map(ds, i_map, n_r=200, n_phi=360):
-    """Cartesian sigma map -> (r, phi, sigma(phi, r)) by bilinear interpolation."""
-    from scipy.ndimage import map_coordinates
-
-    cfg = config_of(ds)
-    sig = ds["sigma_map"][i_map].values
-    x, y = ds["x"].values, ds["y"].values
-    r = np.linspace(cfg["disc"]["r_in"], cfg["disc"]["r_out"], n_r)
-    phi = np.linspace(0, 2 * np.pi, n_phi, endpoint=False)
-    rr, pp = np.meshgrid(r, phi)
-    xi = (rr * np.cos(pp) - x[0]) / (x[1] - x[0])
-    yi = (rr * np.sin(pp) - y[0]) / (y[1] - y[0])
-    out = map_coordinates(sig, [yi, xi], order=1, mode="nearest")
-    return r, phi, out
-
-
-def greyscale(ax, X, Y, Z, **kw):
-    Z = np.where(Z > 0, Z, np.nan)
-    lo, hi = np.nanpercentile(Z, 2), np.nanpercentile(Z, 99.5)
+def log_norm(*maps):
+    """The maps' log colour scale: 2nd to 99.5th percentile of their positive pixels, at most
+    4 decades."""
     from matplotlib.colors import LogNorm
 
-    return ax.pcolormesh(X, Y, Z, cmap="gray_r", norm=LogNorm(vmin=max(lo, hi * 1e-4), vmax=hi),
+    z = np.concatenate([np.asarray(m, dtype=float).ravel() for m in maps])
+    z = z[z > 0]
+    if z.size == 0:
+        return LogNorm(vmin=1e-4, vmax=1.0)
+    lo, hi = np.percentile(z, 2), np.percentile(z, 99.5)
+    return LogNorm(vmin=max(lo, hi * 1e-4), vmax=hi)
+
+
+def greyscale(ax, X, Y, Z, norm=None, **kw):
+    """Log greyscale pcolormesh (white = empty); Z <= 0 is left blank."""
+    Z = np.where(Z > 0, Z, np.nan)
+    cmap = plt.get_cmap("gray_r").with_extremes(bad="white", under="white")
+    return ax.pcolormesh(X, Y, Z, cmap=cmap, norm=norm if norm is not None else log_norm(Z),
                          shading="auto", **kw)
 
 
-def polar_panel(ax, fig, ds, t_orbits, title=""):
+def _edges(c):
+    """Pixel edges of equally spaced pixel centres c."""
+    c = np.asarray(c, dtype=float)
+    d = c[1] - c[0] if c.size > 1 else 1.0
+    return np.concatenate([c - d / 2, [c[-1] + d / 2]])
+
+
+def face_on_map(ds, t_orbits):
+    """The Sigma map nearest t_orbits seen face-on from the star: (i_map, X edges, Y edges,
+    sigma(y, x) [g/cm^2], planets) with X, Y [AU] relative to the star (the collected map is on
+    the inertial x, y pixel grid; the star's position at the nearest record is subtracted) and
+    planets a list of (x, y, Roche radius) [AU], relative to the star, at that record."""
     i = nearest(ds["time_map_orbits"].values, t_orbits)
-    r, phi, z = polar_map(ds, i)
-    im = greyscale(ax, r, phi, z)
     t_yr = float(ds["time_map"][i])
-    if "planet" in ds.dims and ds.sizes["planet"]:
-        xp, yp, mp = planet_at(ds, t_yr)
-        rr = roche_radius(mp, float(ds["r_planet"][nearest(ds["time"].values, t_yr), 0]))
-        ang = np.linspace(0, 2 * np.pi, 200)
-        cx, cy = xp + rr * np.cos(ang), yp + rr * np.sin(ang)
-        cr, cphi = np.hypot(cx, cy), np.mod(np.arctan2(cy, cx), 2 * np.pi)
-        wrap = np.flatnonzero(np.abs(np.diff(cphi)) > np.pi) + 1   # break the curve at phi = 0 / 2 pi
-        ax.plot(np.insert(cr, wrap, np.nan), np.insert(cphi, wrap, np.nan), "r-", lw=0.8)
-    ax.set_xlabel("Distance to central object [AU]")
-    ax.set_ylabel("Azimuth [rad]")
+    j = nearest(ds["time"].values, t_yr) if ds.sizes.get("time", 0) else None
+    sx, sy = (float(ds["star_x"][j]), float(ds["star_y"][j])) if j is not None else (0.0, 0.0)
+    m_star = float(config_of(ds).get("star_mass", 1.0))
+    planets = []
+    for k in range(ds.sizes.get("planet", 0) if j is not None else 0):
+        planets.append((float(ds["x_planet"][j, k]), float(ds["y_planet"][j, k]),
+                        roche_radius(float(ds["mass"][j, k]), float(ds["r_planet"][j, k]), m_star)))
+    return i, _edges(ds["x"].values) - sx, _edges(ds["y"].values) - sy, ds["sigma_map"][i].values, planets
+
+
+def face_on_panel(ax, fig, ds, t_orbits, title="", norm=None, colorbar=True):
+    """Figs. 1 and 4 as the paper draws them: the disc face-on in x, y [AU] with the star at the
+    centre (black star), log greyscale Sigma [g/cm^2], each planet as a red cross with its Roche
+    lobe (Eggleton radius, the code's) as a red circle. norm: a shared colour scale (log_norm of
+    several maps), else this map's own. Returns the QuadMesh."""
+    from matplotlib.patches import Circle
+
+    i, X, Y, z, planets = face_on_map(ds, t_orbits)
+    im = greyscale(ax, X, Y, z, norm=norm)
+    ax.plot([0.0], [0.0], "k*", ms=8, gid="star")
+    for k, (xp, yp, rr) in enumerate(planets):
+        ax.plot([xp], [yp], "r+", ms=5, mew=0.8, gid=f"planet{k}")
+        ax.add_patch(Circle((xp, yp), rr, fill=False, ec="r", lw=0.9, gid=f"roche{k}"))
+    half = max(abs(X[0]), abs(X[-1]), abs(Y[0]), abs(Y[-1]))
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [AU]")
+    ax.set_ylabel("y [AU]")
     ax.set_title(title or f"after {float(ds['time_map_orbits'][i]):.3g} orbits")
-    fig.colorbar(im, ax=ax, label=r"Surface density [g/cm$^2$]")
+    if colorbar:
+        fig.colorbar(im, ax=ax, label=r"Surface density $\Sigma$ [g/cm$^2$]", shrink=0.85)
     return im
 
 
