@@ -94,9 +94,11 @@ def _edges(c):
 
 def face_on_map(ds, t_orbits):
     """The Sigma map nearest t_orbits seen face-on from the star: (i_map, X edges, Y edges,
-    sigma(y, x) [g/cm^2], planets) with X, Y [AU] relative to the star (the collected map is on
-    the inertial x, y pixel grid; the star's position at the nearest record is subtracted) and
-    planets a list of (x, y, Roche radius) [AU], relative to the star, at that record."""
+    sigma(y, x) [g/cm^2], planets, in_disc) with X, Y [AU] relative to the star (the collected
+    map is on the inertial x, y pixel grid; the star's position at the nearest record is
+    subtracted), planets a list of (x, y, Roche radius) [AU], relative to the star, at that
+    record, and in_disc the pixels between the disc's r_in and r_out (their values set the colour
+    scale: the smoothed edges beyond would stretch it over decades the disc does not have)."""
     i = nearest(ds["time_map_orbits"].values, t_orbits)
     t_yr = float(ds["time_map"][i])
     j = nearest(ds["time"].values, t_yr) if ds.sizes.get("time", 0) else None
@@ -106,18 +108,23 @@ def face_on_map(ds, t_orbits):
     for k in range(ds.sizes.get("planet", 0) if j is not None else 0):
         planets.append((float(ds["x_planet"][j, k]), float(ds["y_planet"][j, k]),
                         roche_radius(float(ds["mass"][j, k]), float(ds["r_planet"][j, k]), m_star)))
-    return i, _edges(ds["x"].values) - sx, _edges(ds["y"].values) - sy, ds["sigma_map"][i].values, planets
+    X, Y = _edges(ds["x"].values) - sx, _edges(ds["y"].values) - sy
+    disc = config_of(ds).get("disc", {})
+    r = np.hypot(*np.meshgrid(0.5 * (X[1:] + X[:-1]), 0.5 * (Y[1:] + Y[:-1])))
+    in_disc = (r >= disc.get("r_in", 0.0)) & (r <= disc.get("r_out", np.inf))
+    return i, X, Y, ds["sigma_map"][i].values, planets, in_disc
 
 
 def face_on_panel(ax, fig, ds, t_orbits, title="", norm=None, colorbar=True):
     """Figs. 1 and 4 as the paper draws them: the disc face-on in x, y [AU] with the star at the
     centre (black star), log greyscale Sigma [g/cm^2], each planet as a red cross with its Roche
     lobe (Eggleton radius, the code's) as a red circle. norm: a shared colour scale (log_norm of
-    several maps), else this map's own. Returns the QuadMesh."""
+    several maps' disc pixels), else this map's own; pixels below it are white. Returns the
+    QuadMesh."""
     from matplotlib.patches import Circle
 
-    i, X, Y, z, planets = face_on_map(ds, t_orbits)
-    im = greyscale(ax, X, Y, z, norm=norm)
+    i, X, Y, z, planets, in_disc = face_on_map(ds, t_orbits)
+    im = greyscale(ax, X, Y, z, norm=norm if norm is not None else log_norm(z[in_disc]))
     ax.plot([0.0], [0.0], "k*", ms=8, gid="star")
     for k, (xp, yp, rr) in enumerate(planets):
         ax.plot([xp], [yp], "r+", ms=5, mew=0.8, gid=f"planet{k}")
@@ -130,7 +137,7 @@ def face_on_panel(ax, fig, ds, t_orbits, title="", norm=None, colorbar=True):
     ax.set_ylabel("y [AU]")
     ax.set_title(title or f"after {float(ds['time_map_orbits'][i]):.3g} orbits")
     if colorbar:
-        fig.colorbar(im, ax=ax, label=r"Surface density $\Sigma$ [g/cm$^2$]", shrink=0.85)
+        fig.colorbar(im, ax=ax, label=r"Surface density $\Sigma$ [g/cm$^2$]", shrink=0.85, extend="min")
     return im
 
 
