@@ -21,7 +21,9 @@ at 50 and 100 orbits when the run gets there:
   `bins_` numbers). The annuli alias the initial ring lattice (L1 0.15 against the grid at
   t = 0 at N = 16,000; the kernel profile 5e-4), and shear keeps the rings;
 - L1 = sum |Sigma_sph - Sigma_grid| / sum Sigma_grid over the grid's radii in 3.5-7.5 AU (the
-  annuli's profile interpolated linearly to them), where the grid has the snapshot;
+  annuli's profile interpolated linearly to them), where the grid has the snapshot; also without
+  the radii within one Roche radius of the orbit (the planet's bound envelope: isothermal gas in
+  the softened potential piles up to a density that each code resolves differently);
 - f_min: the minimum of f = Sigma / Sigma_0 in 3.64-6.76 AU (Sigma_0 the initial power law),
   with its radius; the edge peaks (the maxima of f in 3.5-5.2 and 5.2-7.5 AU, with radii) and
   the gap width between the half-depth points f = (1 + f_min) / 2 on both sides of the
@@ -51,6 +53,7 @@ GAP_RANGE = (3.64, 6.76)     # where the gap minimum is sought (0.7-1.3 a_p)
 SNAPSHOTS = (0.0, 1.0, 10.0, 20.0, 50.0, 100.0)   # orbits
 GRID_COLUMNS = {0.0: "sigma_t0", 1.0: "sigma_1orb", 10.0: "sigma_10orb", 20.0: "sigma_20orb"}
 BINS, R_MIN, R_MAX = 60, 1.0, 10.0
+Q_PLANET = 9.55e-4           # 1 Mjup / 1 Msun
 
 
 def grid_reference():
@@ -109,10 +112,15 @@ def gap_numbers(r, f):
     return out
 
 
-def l1_against_grid(r_sph, sigma_sph, r_grid, sigma_grid):
+def l1_against_grid(r_sph, sigma_sph, r_grid, sigma_grid, exclude_roche=False):
+    """L1 over the grid's radii in L1_RANGE; with exclude_roche, without the radii within one
+    Roche radius of the planet's orbit (the bound envelope, resolved differently by the codes)."""
     import numpy as np
+    from sphcore.analytic import eggleton_roche_radius
     ok = np.isfinite(sigma_sph)
     sel = (r_grid >= L1_RANGE[0]) & (r_grid <= L1_RANGE[1])
+    if exclude_roche:
+        sel &= np.abs(r_grid - A_PLANET) >= eggleton_roche_radius(Q_PLANET, A_PLANET)
     s = np.interp(r_grid[sel], r_sph[ok], sigma_sph[ok])
     return float(np.sum(np.abs(s - sigma_grid[sel])) / np.sum(sigma_grid[sel]))
 
@@ -221,12 +229,18 @@ def _snap(r, t):
 
 
 def summary_line(r):
+    import numpy as np
     cells = [r["name"], f"{r['n']:,}", str(r["neighbours"]), f"{r['h_over_H']:.2f}", r["scheme"],
              json.dumps(r["variant"]) if r["variant"] else "-"]
     s20 = _snap(r, 20.0)
     cells.append(f"{r['cpu_s'] / 3600 * (20.0 / r['orbits'] if s20 else 1):.3f}")
-    for key, fmt in (("L1", "{:.3f}"), ("bins_L1", "{:.3f}"), ("f_min", "{:.3f}"), ("bins_f_min", "{:.3f}"),
-                     ("mass_kept", "{:.3f}")):
+    r_grid, grid = grid_reference()
+    for s in r["snapshots"]:          # from the stored profile (runs made before the column existed too)
+        if s["t_orbits"] in grid:
+            s["L1_no_roche"] = l1_against_grid(np.asarray(s["r"]), np.asarray(s["sigma"]), r_grid, grid[s["t_orbits"]],
+                                               exclude_roche=True)
+    for key, fmt in (("L1", "{:.3f}"), ("L1_no_roche", "{:.3f}"), ("bins_L1", "{:.3f}"), ("f_min", "{:.3f}"),
+                     ("bins_f_min", "{:.3f}"), ("mass_kept", "{:.3f}")):
         vals = [_snap(r, t) for t in (10.0, 20.0)]
         cells.append(" / ".join(fmt.format(v[key]) if v and key in v else "-" for v in vals))
     return "| " + " | ".join(cells) + " |"
@@ -239,8 +253,8 @@ def summary():
     import numpy as np
     rows = [json.loads(line) for line in open(OUT / "grid_gap.jsonl")]
     print("| run | N | neighbours | h/H at 5.2 AU | scheme | variant | CPU h per 20 orbits | L1 at 10 / 20 | "
-          "L1 of the annuli | f_min at 10 / 20 (grid 0.589 / 0.464) | f_min of the annuli | mass kept at 10 / 20 |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "L1 without r_p +- R_L | L1 of the annuli | f_min at 10 / 20 (grid 0.589 / 0.464) | f_min of the annuli | mass kept at 10 / 20 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(summary_line(r))
     later = [r for r in rows if any(s["t_orbits"] > 20 for s in r["snapshots"])]
