@@ -41,7 +41,7 @@ test-slurm: $(STAMP)
 	$(BIN)/python -c 'import snakemake_executor_plugin_slurm' 2>/dev/null || $(BIN)/python -m pip install -e '.[slurm]'
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python -m pytest -m slurm tests/slurm -p no:cacheprovider -v -rA
 
-# Benchmarks (scripts, not tests): results/benchmarks/*.csv and *.png; tables in docs/PERFORMANCE.md
+# Performance benchmarks (scripts, not tests): results/benchmarks/*.csv and *.png; tables in docs/performance.md
 .PHONY: bench
 bench: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/step.py
@@ -50,8 +50,9 @@ bench: $(STAMP)
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/allocation.py
 	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/run_time_vs_error.py
 
-# Stability stress tests: results/stress/*.csv and summary.md; tables in docs/STABILITY.md
+# Stability stress tests and the paper scheme's disc noise (studies/README.md): results/stress/*.csv and
+# summary.md, results/studies/disc_noise.*; tables in docs/stability.md
 .PHONY: stress
 stress: $(STAMP)
-	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache CORES=$(CORES) $(BIN)/python benchmarks/stress.py --jobs $(CORES)
-	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python benchmarks/disc_noise.py --jobs $(CORES)
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache CORES=$(CORES) $(BIN)/python studies/stress.py --jobs $(CORES)
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python studies/disc_noise.py --jobs $(CORES)

@@ -1,5 +1,9 @@
-"""Shared helpers of the benchmark scripts: workers in subprocesses with a fixed thread count,
-timing (wall and CPU), CSV output.
+"""Shared helpers of the benchmark scripts (benchmarks/) and of the numerical studies (studies/):
+workers in subprocesses with a fixed thread count, timing (wall and CPU), CSV output, merging a
+variant into a configuration.
+
+A study imports it with `sys.path.insert(0, str(ROOT / "benchmarks"))`; it passes its own
+`__file__` to `run_worker` and `STUDIES` (results/studies/) as `out` to `write_csv`.
 
 Every configuration runs in its own process with NUMBA_NUM_THREADS set before numba is
 imported, so the thread count is exact. Variants that are compared run in the same process,
@@ -18,7 +22,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "results" / "benchmarks"
+OUT = ROOT / "results" / "benchmarks"     # the benchmarks' outputs
+STUDIES = ROOT / "results" / "studies"    # the studies' outputs
 PY = sys.executable
 
 
@@ -33,9 +38,11 @@ def merge(cfg, change):
     return cfg
 
 
-def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None = None, timeout=None,
+def run_worker(script: str | Path, args: list[str], threads: int, cache_dir: str | None = None, timeout=None,
                stream_stderr: bool = False) -> dict:
     """Run `script --worker args` with `threads` numba threads; returns its JSON result.
+
+    `script`: a file name in benchmarks/, or the path of the script (a study passes `__file__`).
 
     With `stream_stderr` the worker's stderr (its progress lines) goes to this process's stderr
     as it is written instead of being kept for the error message."""
@@ -43,7 +50,8 @@ def run_worker(script: str, args: list[str], threads: int, cache_dir: str | None
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["NUMBA_CACHE_DIR"] = cache_dir or str(ROOT / ".numba_cache")
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    cmd = [PY, str(ROOT / "benchmarks" / script), "--worker", *args]
+    path = Path(script) if Path(script).is_absolute() else ROOT / "benchmarks" / script
+    cmd = [PY, str(path), "--worker", *args]
     res = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=None if stream_stderr else subprocess.PIPE,
                          text=True, timeout=timeout, cwd=ROOT)
     if res.returncode != 0:
@@ -79,9 +87,10 @@ class Timer:
         return out
 
 
-def write_csv(name: str, rows: list[dict]):
-    OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / name
+def write_csv(name: str, rows: list[dict], out: Path = OUT):
+    """rows as out/name (default results/benchmarks/; studies pass STUDIES)."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / name
     keys = []
     for r in rows:
         for k in r:
@@ -97,7 +106,7 @@ def write_csv(name: str, rows: list[dict]):
 
 
 def print_table(rows: list[dict], keys: list[str]):
-    """A Markdown table of the chosen columns (what docs/performance.md quotes)."""
+    """A Markdown table of the chosen columns (the form the docs quote)."""
     def fmt(v):
         if isinstance(v, float):
             return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"

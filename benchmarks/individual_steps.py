@@ -47,7 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-GAP = (3.5, 7.5)   # AU: the gap region (the disc of benchmarks/gap_convergence.py)
+GAP = (3.5, 7.5)   # AU: the gap region (the disc of studies/gap_convergence.py)
 
 
 def config(n, orbits, bins, individual=False, max_levels=8, safety=1.0, profile_every=None):

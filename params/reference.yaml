@@ -1,4 +1,4 @@
-# The paper's reference model (Sect. 3-4.1, PHYSICS.md "Reference model"), in the physical units
+# The paper's reference model (Sect. 3-4.1, docs/physics.md, section "Model"), in the physical units
 # of the sphcore parameter schema (`python -m sphcore params` lists every field):
 # 1 Mjup planet at 5.2 AU on a fixed circular orbit that accretes without growing, disc 1-10 AU,
 # 0.01 Msun, Sigma ~ r^-3/4, ~3e5 particles, H/r = 0.05, nu = nu0 = 1e15 cm^2/s,

@@ -1,4 +1,4 @@
-"""Tests, benchmarks and workflow scripts use only the public API of sphcore: no attribute or
+"""Tests, benchmarks, studies and workflow scripts use only the public API of sphcore: no attribute or
 imported name with a leading underscore (single, not dunder) that the file does not define
 itself. The namedtuple methods (`_replace`, `_fields`, `_asdict`, `_make`) are public API."""
 import ast
@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FOLDERS = ("tests", "benchmarks", "workflow/scripts")
+FOLDERS = ("tests", "benchmarks", "studies", "workflow/scripts")
 NAMEDTUPLE_API = {"_replace", "_fields", "_asdict", "_make", "_field_defaults"}
 
 

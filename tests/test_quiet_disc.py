@@ -1,11 +1,11 @@
 """A quiet disc: the default scheme keeps a planet-free Keplerian annulus still where the
 paper's scheme fills it with particle noise.
 
-The annulus of `benchmarks/quiet_disc.py` (4-6.5 AU, 2.8e-3 Msun, Sigma ~ r^-3/4, H/r = 0.05,
+The annulus of `studies/quiet_disc.py` (4-6.5 AU, 2.8e-3 Msun, Sigma ~ r^-3/4, H/r = 0.05,
 open boundaries far away at 2 and 12 AU, pressure-corrected start, 100 neighbours) at 4,000
 particles (h/H ~ 1.5) for 3 orbits of 5.2 AU. Measured, max over the five 0.5 AU bands of
 rms v_r / c_s at 3 orbits, seeds 1 / 2 / 3: default (quiet) scheme 0.193 / 0.186 / 0.209, paper
-scheme 0.800 / 0.738 / 0.754 (`python benchmarks/quiet_disc.py --setup annulus --n 4000
+scheme 0.800 / 0.738 / 0.754 (`python studies/quiet_disc.py --setup annulus --n 4000
 --orbits 3 --variant '{"scheme": "quiet"}'`). The bound 0.35 is 1.7x the largest quiet value
 and half the smallest paper value: the test fails on the paper's scheme (checked below).
 """

@@ -50,7 +50,7 @@ def test_bulk_viscosity_alone_adds_little_shear(rings):
     # spreading (Fig. A.3): relative to the scheme with no viscosity at all, which spreads by
     # particle noise alone (measured 0.27 nu0 at 1e4 particles, 0.12 at 2e4), the bulk term
     # adds less than 10 % of nu0 (measured -0.095: it damps the noise). At 4e4 particles the
-    # bulk-only ring's fitted spreading itself is 0.01 nu0 (benchmarks/ring_effective_viscosity.py).
+    # bulk-only ring's fitted spreading itself is 0.01 nu0 (studies/ring_effective_viscosity.py).
     added = (ringtest.effective_nu_from_spreading(rings["bulk"])
              - ringtest.effective_nu_from_spreading(rings["none"]))
     assert added < 0.10

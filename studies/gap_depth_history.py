@@ -1,7 +1,12 @@
 """How the gap depth evolves in the gap runs, and where it is heading.
 
-    python benchmarks/gap_depth_history.py [--collected results/collected] [--from-orbits 40]
-    NUMBA_NUM_THREADS=1 python benchmarks/gap_depth_history.py --params PARAMS --n 2000 4000 8000 \
+Docs: docs/results.md, "Gap opening (Figs. 1-4)": the table of the gap depth over time (its
+N = 16,000 rows from the `figures` profile's gap runs, the N = 2,000-8,000 rows from --params --n).
+Command: python studies/gap_depth_history.py, then NUMBA_NUM_THREADS=1 python studies/gap_depth_history.py
+    --params results/runs/gap_nu1_h0.05/restart/*/params.yaml --n 2000 4000 8000
+
+    python studies/gap_depth_history.py [--collected results/collected] [--from-orbits 40]
+    NUMBA_NUM_THREADS=1 python studies/gap_depth_history.py --params PARAMS --n 2000 4000 8000 \
         [--orbits 100] [--jobs 2]
 
 For every gap run in --collected (files gap_*.nc written by the workflow's collect rule) prints
@@ -15,7 +20,7 @@ the fit fails or gives d_inf outside (0, 1) or tau beyond ten times the fitted s
 
 With --params (a gap run's params.yaml, e.g. results/runs/gap_nu1_h0.05/restart/*/params.yaml)
 and --n, first runs that set-up with disc.n_particles = each N for --orbits orbits (`python -m
-sphcore run`, --jobs at a time, into results/benchmarks/gap_depth_n/), collects each run
+sphcore run`, --jobs at a time, into results/studies/gap_depth_n/), collects each run
 (`python -m sphcore.collect`) and then prints the table for those runs, with h/H at 5.2 AU.
 """
 import argparse
@@ -48,7 +53,7 @@ def run_resolutions(params, ns, orbits, jobs):
     base = yaml.safe_load(Path(params).read_text())
     if base.get("setup", "disc") != "disc":
         raise SystemExit(f"--params: {params} is not a disc set-up (setup: {base.get('setup')})")
-    top = ROOT / "results" / "benchmarks" / "gap_depth_n"
+    top = ROOT / "results" / "studies" / "gap_depth_n"
     collected = top / "collected"
     collected.mkdir(parents=True, exist_ok=True)
 

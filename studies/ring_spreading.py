@@ -1,7 +1,11 @@
 """The viscous ring with physical viscosity only: how fast it spreads, and whether the viscous
 term transports the angular momentum it should.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/ring_spreading.py [N:NB ...]   (default 20000:60 40000:60)
+Docs: docs/results.md, "The viscous ring (Figs. A.1-A.3, A.5)": the fitted spreading and the torque
+ratios of the nu-only ring.
+Command: NUMBA_NUM_THREADS=1 python studies/ring_spreading.py 20000:60 40000:60 10000:50
+
+    NUMBA_NUM_THREADS=1 python studies/ring_spreading.py [N:NB ...]   (default 20000:60 40000:60)
 
 For each particle number N and neighbour number NB: the ring of the workflow's ring runs (R0 =
 0.04 AU, nu0 = 1e15 cm^2/s, tau0 = 0.02, particles over 0.3-1.8 R0, the paper's scheme, the

@@ -1,10 +1,14 @@
 """Effective shear viscosity of the artificial terms on the viscous ring, against resolution.
 
-    python benchmarks/ring_effective_viscosity.py [N ...]     (default 10000 20000 40000)
+Docs: docs/physics.md, "Checks against known solutions": the viscous-ring table's rows "bulk only",
+"nothing" and "Monaghan-Gingold beta = 1"; the 4e4-particle number quoted in tests/test_ring.py.
+Command: python studies/ring_effective_viscosity.py
+
+    python studies/ring_effective_viscosity.py [N ...]     (default 10000 20000 40000)
 
 For each N: nu_eff / nu0 from the fitted spreading of the bulk-only, the inviscid and the
 Monaghan-Gingold (beta = 1) rings over 6e5 s, and the torque ratio through R0 (sphcore.ringtest).
-Writes results/benchmarks/ring_effective_viscosity.csv.
+Writes results/studies/ring_effective_viscosity.csv.
 """
 import csv
 import os
@@ -30,9 +34,9 @@ def main(sizes):
                    "wall_s": time.perf_counter() - t0}
             print(row, flush=True)
             rows.append(row)
-    os.makedirs("results/benchmarks", exist_ok=True)
+    os.makedirs("results/studies", exist_ok=True)
     keys = sorted({k for r in rows for k in r})
-    with open("results/benchmarks/ring_effective_viscosity.csv", "w", newline="") as fh:
+    with open("results/studies/ring_effective_viscosity.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)

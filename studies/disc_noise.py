@@ -1,6 +1,10 @@
 """Particle noise of a planet-free Keplerian disc: where the workstation discs' drain comes from.
 
-    python benchmarks/disc_noise.py [--n 9000] [--orbits 4] [--jobs 2] [--variants a,b,...]
+Docs: docs/stability.md, "Particle noise in the Keplerian disc with the paper's scheme": its table
+and docs/img/disc_noise.png.
+Command: python studies/disc_noise.py   (also run by `make stress`)
+
+    python studies/disc_noise.py [--n 9000] [--orbits 4] [--jobs 2] [--variants a,b,...]
 
 A planet-free disc, 2-10 AU, Sigma ~ r^-3/4, 0.005 Msun, H/r = 0.05, v_phi with the power-law
 pressure correction, and open boundaries far from the edges (1 and 20 AU), so that nothing is
@@ -15,7 +19,7 @@ Variants (each in its own process, one numba thread; `--jobs` at once):
     reference_4n   the reference at 4 N (h halves)
     reference_mg   the reference + Monaghan-Gingold alpha = 1, beta = 2 (pairwise dissipation)
     reference_hr10 the reference at H/r = 0.1
-Writes results/benchmarks/disc_noise.csv, results/benchmarks/disc_noise.png (rms v_r / cs
+Writes results/studies/disc_noise.csv, results/studies/disc_noise.png (rms v_r / cs
 against radius and time for each variant, and a snapshot of v_r / cs of the reference) and
 prints the table of docs/stability.md ("Particle noise in the Keplerian disc").
 """
@@ -28,7 +32,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # the shared _util
 import _util  # noqa: E402
 
 BANDS = [(2.0 + k, 3.0 + k) for k in range(8)]     # AU
@@ -92,7 +96,7 @@ def worker(args):
 def run(name, n, orbits):
     change, opts = VARIANTS[name]
     n_run = n * opts.get("n_factor", 1)
-    res = _util.run_worker("disc_noise.py", ["--cfg-change", json.dumps(change), "--n", str(n_run),
+    res = _util.run_worker(Path(__file__).resolve(), ["--cfg-change", json.dumps(change), "--n", str(n_run),
                                              "--orbits", str(orbits), "--snapshot", "2"], threads=1)
     print(f"  {name}: N = {n_run}, {res['steps']} steps, {res['cpu_s']:.0f} s CPU", flush=True)
     return name, n_run, res
@@ -155,8 +159,8 @@ def main(argv=None):
         done = list(pool.map(lambda v: run(v, args.n, args.orbits), names))
     results = {name: (n_run, res) for name, n_run, res in sorted(done, key=lambda d: list(VARIANTS).index(d[0]))}
     rows = [{"variant": name, "n": n_run, **row} for name, (n_run, res) in results.items() for row in res["rows"]]
-    _util.write_csv("disc_noise.csv", rows)
-    plot(results, _util.OUT / "disc_noise.png")
+    _util.write_csv("disc_noise.csv", rows, out=_util.STUDIES)
+    plot(results, _util.STUDIES / "disc_noise.png")
     t_show = sorted({row["orbit"] for row in rows})
     t_show = [t for t in t_show if abs(t * 3 - round(t * 3)) < 1e-6 and round(t * 3) % 3 == 0] or t_show[-1:]
     print("\nrms v_r / cs in 1 AU bands (a quiet disc: ~0.01)\n")

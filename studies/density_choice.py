@@ -1,6 +1,10 @@
 """Summation density versus the continuity equation on the same viscous ring (README: choices).
 
-    python benchmarks/density_choice.py [N]
+Docs: docs/physics.md, "Choices the paper leaves open" (summation density) and the rows "nu0 only"
+of the viscous-ring table under "Checks against known solutions".
+Command: python studies/density_choice.py
+
+    python studies/density_choice.py [N]
 
 Prints, for each density scheme, the L1 error against the Lynden-Bell & Pringle solution at
 each profile time and the fitted spreading rate, or where and why the run failed.

@@ -1,7 +1,11 @@
 """Angular-momentum budget of a migrating, accreting planet: how much of the change of its
 semi-major axis comes from the gas it accretes and how much from the torques on it.
 
-    NUMBA_NUM_THREADS=2 python benchmarks/migration_budget.py \
+Docs: docs/results.md, "Migration (Figs. 5, 6)": the growing planet's angular-momentum budget table.
+Command: NUMBA_NUM_THREADS=2 python studies/migration_budget.py --init results/runs/migration_relax/final.nc
+    --params results/runs/migration_growing/restart/*/params.yaml --years 15000
+
+    NUMBA_NUM_THREADS=2 python studies/migration_budget.py \
         --init results/runs/migration_relax/final.nc --params PARAMS.yaml [--years 15000]
 
 Starts a new run from --init (as the workflow's `release` rule does) with the parameters in
@@ -28,7 +32,7 @@ osculating a (which also holds e, so the two agree to O(e^2)).
 
 Prints a table (time, m_p, a, ln(a/a0), the two parts, the accreted gas's specific angular
 momentum over the planet's, the dropped fraction) and writes it to
-results/benchmarks/migration_budget.csv (a row per sample, as it is taken). A progress line on stderr every 60 s of wall time.
+results/studies/migration_budget.csv (a row per sample, as it is taken). A progress line on stderr every 60 s of wall time.
 """
 import argparse
 import sys
@@ -37,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # the shared _util
 import _util  # noqa: E402
 from sphcore.units import MJUP_MSUN  # noqa: E402
 
@@ -83,7 +87,7 @@ def main():
     ap.add_argument("--params", required=True, help="the released run's params.yaml")
     ap.add_argument("--years", type=float, default=15000.0, help="simulated time to follow")
     ap.add_argument("--every", type=float, default=250.0, help="years between samples of the budget")
-    ap.add_argument("--out", default=str(_util.OUT / "migration_budget.csv"))
+    ap.add_argument("--out", default=str(_util.STUDIES / "migration_budget.csv"))
     a = ap.parse_args()
 
     from sphcore import config, io

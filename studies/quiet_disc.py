@@ -1,8 +1,13 @@
 """Particle noise, transport and mass of a disc under a scheme: one run, one JSON line per sample.
 
-    python benchmarks/quiet_disc.py --setup annulus|disc|jupiter --n N --orbits T --name NAME \
+Docs: docs/stability.md, "A quiet disc: the schemes tried, and the default": the target-disc,
+fixed-Jupiter and screening tables (one run per row), and the numbers in tests/test_quiet_disc.py.
+Command: python studies/quiet_disc.py --setup disc --n 36000 --orbits 50 --name quiet --variant '{"scheme": "quiet"}'
+    (one row; the variants' JSON as in the tables), then python studies/quiet_disc.py --summary FILE
+
+    python studies/quiet_disc.py --setup annulus|disc|jupiter --n N --orbits T --name NAME \
         [--variant '{"viscosity": {...}, "sph": {...}, "disc": {...}}'] [--every 0.5] [--out FILE]
-    python benchmarks/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] ...   (the decision table)
+    python studies/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] ...   (the decision table)
 
 Set-ups (H/r = 0.05, 100 M4 neighbours unless the variant changes them; one "orbit" = the
 Kepler period at 5.2 AU):
@@ -31,8 +36,8 @@ Every sample (every `--every` orbits) records:
            nu_torque and nu_reyn are the two parts. (The torque includes pressure, viscosity, AV;
            XSPH moves particles but exerts no force, so its transport is not in T.) With held
            annuli T is NaN: their own force rows are not evaluated, so the pull of the inner
-           annulus on the disc's edge does not cancel in the sum (the annuli rows of
-           docs/stability.md were measured while those rows were still evaluated);
+           annulus on the disc's edge does not cancel in the sum (the nu_eff measured with
+           annuli while those rows were still evaluated is in CHANGELOG.md, 2026-12-19);
   mass     disc mass between the disc's boundaries / initial, lost_in / lost_out (fractions: removed, or
            beyond a boundary in a held annulus); mass_integrated: all disc particles / initial;
   p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
@@ -55,6 +60,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))   # the shared _util
 
 from _util import merge  # noqa: E402
 from sphcore import units  # noqa: E402
@@ -158,7 +164,7 @@ def main():
     ap.add_argument("--every", type=float, default=0.5)
     ap.add_argument("--variant", default="{}")
     ap.add_argument("--name", default="paper")
-    ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks" / "quiet_disc.jsonl"))
+    ap.add_argument("--out", default=str(ROOT / "results" / "studies" / "quiet_disc.jsonl"))
     ap.add_argument("--summary", help="print the decision table of this JSON-lines file and exit (its own options: "
                                       "--orbits, --avg, --nu-avg, --band, --mass-at)")
     ap.add_argument("--snap-at", default="", help="orbits (comma-separated) at which to save particle npz files")

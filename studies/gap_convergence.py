@@ -1,11 +1,17 @@
 """Gap profile after 20 orbits: L1 difference to the highest-resolution run versus wall time.
 
-    python benchmarks/gap_convergence.py [--n 2000 4000 8000 16000] [--ref-n 32000]
+Docs: docs/performance.md, "Gap profile against resolution" (table, docs/img/gap_convergence.png):
+`python studies/gap_convergence.py --scheme paper`; docs/stability.md, "A quiet disc", "Time to
+equal error" (table, docs/img/gap_convergence_pareto.png): the command below.
+Command: python studies/gap_convergence.py --scheme paper --n 2000 4000 8000 --ref-n 16000 --safeties 1.0
+    --individual-n --jobs 1, the same with --scheme quiet, then python studies/gap_convergence.py --pareto
+
+    python studies/gap_convergence.py [--n 2000 4000 8000 16000] [--ref-n 32000]
                                          [--safeties 1.0 0.5] [--safety-max-n 8000]
                                          [--orbits 20] [--jobs 2] [--ref-budget 900]
                                          [--individual-n 2000 4000 8000 16000]
                                          [--scheme quiet|paper]
-    python benchmarks/gap_convergence.py --pareto    # both schemes' CSVs on one plot
+    python studies/gap_convergence.py --pareto    # both schemes' CSVs on one plot
 
 Setup of tests/test_gap.py (paper Sect. 4.1.1): disc 3.5-7.5 AU, Sigma ~ r^-3/4, 0.005 Msun,
 open boundaries at 2 and 10 AU, Jupiter on a fixed circular orbit at 5.2 AU accreting without
@@ -35,7 +41,7 @@ the machine's cores; it may be shared, so every row records the 1-minute load av
 start and end of the run). Wall and CPU time cover the 20 orbits only (numba compilation /
 cache loading is done beforehand on a small disc in the same process).
 
-Writes results/benchmarks/gap_convergence.csv and gap_convergence.png, prints a Markdown table.
+Writes results/studies/gap_convergence.csv and gap_convergence.png, prints a Markdown table.
 """
 import argparse
 import sys
@@ -43,7 +49,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # the shared _util
 import _util  # noqa: E402
 
 R_IN, R_OUT, A_PLANET, BINS = 3.5, 7.5, 5.2, 32
@@ -157,7 +163,7 @@ def main():
 
     ref_n = a.ref_n
     if ref_n and ref_n not in a.n:
-        pr = _util.run_worker("gap_convergence.py", ["probe", "--n", str(ref_n), "--orbits", str(a.orbits),
+        pr = _util.run_worker(Path(__file__).resolve(), ["probe", "--n", str(ref_n), "--orbits", str(a.orbits),
                                                      "--probe-steps", str(a.probe_steps)]
                               + (["--scheme", a.scheme] if a.scheme else []), 1)
         print(f"probe N {ref_n}: {pr['s_per_step']:.3f} s/step, {pr['steps_per_orbit']:.0f} steps/orbit at t = 0, "
@@ -177,7 +183,7 @@ def main():
 
     def one(job):
         n, s, individual = job
-        return _util.run_worker("gap_convergence.py", ["run", "--n", str(n), "--safety", str(s),
+        return _util.run_worker(Path(__file__).resolve(), ["run", "--n", str(n), "--safety", str(s),
                                                        "--orbits", str(a.orbits)]
                                 + (["--individual"] if individual else [])
                                 + (["--scheme", a.scheme] if a.scheme else []), 1)
@@ -190,7 +196,8 @@ def main():
             r = f.result()
             rows.append(r)
             _util.write_csv("gap_convergence_partial.csv",
-                            [{k: v for k, v in x.items() if not k.startswith("sigma")} for x in rows])
+                            [{k: v for k, v in x.items() if not k.startswith("sigma")} for x in rows],
+                            out=_util.STUDIES)
             print(f"N {r['n']} safety {r['safety']} {r['integrator']}: {r['steps']} steps, {r['wall_s']:.1f} s wall, "
                   f"{r['cpu_s']:.1f} s CPU, gap depth {r['gap_depth']:.3f} (load {r['load_start']:.2f}-"
                   f"{r['load']:.2f}; {time.perf_counter() - t0:.0f} s elapsed)", flush=True)
@@ -221,8 +228,8 @@ def main():
     for r, fr in zip(rows, flat):
         for i, v in enumerate(r["sigma_sph"]):
             fr[f"sigma_sph_{i:02d}"] = v
-    _util.write_csv(f"gap_convergence{tag}.csv", flat)
-    (_util.OUT / "gap_convergence_partial.csv").unlink(missing_ok=True)
+    _util.write_csv(f"gap_convergence{tag}.csv", flat, out=_util.STUDIES)
+    (_util.STUDIES / "gap_convergence_partial.csv").unlink(missing_ok=True)
     _util.print_table(rows, ["n", "integrator", "safety", "steps", "updates", "wall_s", "cpu_s", "l1", "gap_depth",
                              "load"])
     _plot(rows, ref, series, orders, tag)
@@ -237,7 +244,7 @@ def _pareto():
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
     for scheme, mk in (("paper", "o"), ("quiet", "s")):
-        path = _util.OUT / f"gap_convergence_{scheme}.csv"
+        path = _util.STUDIES / f"gap_convergence_{scheme}.csv"
         if not path.exists():
             print(f"{path} missing: run --scheme {scheme} first")
             continue
@@ -257,8 +264,8 @@ def _pareto():
     ax.set_title("gap profile after 20 orbits: paper vs quiet scheme")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(_util.OUT / "gap_convergence_pareto.png", dpi=120)
-    print("wrote results/benchmarks/gap_convergence_pareto.png")
+    fig.savefig(_util.STUDIES / "gap_convergence_pareto.png", dpi=120)
+    print("wrote results/studies/gap_convergence_pareto.png")
 
 
 def _plot(rows, ref, series, orders, tag=""):
@@ -283,8 +290,8 @@ def _plot(rows, ref, series, orders, tag=""):
     ax.set_title("gap profile after 20 orbits (fixed Jupiter), labels: N")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(_util.OUT / f"gap_convergence{tag}.png", dpi=120)
-    print(f"wrote results/benchmarks/gap_convergence{tag}.png")
+    fig.savefig(_util.STUDIES / f"gap_convergence{tag}.png", dpi=120)
+    print(f"wrote results/studies/gap_convergence{tag}.png")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,10 @@
 """How much gas the planet of the reference gap run accretes, against resolution.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/accretion_resolution.py [--orbits 10] [--n 2000 4000 8000 16000]
+Docs: docs/results.md, "Two planets (Figs. 7-9)": the accreted fraction of the disc after 10 orbits
+at N = 2,000-16,000.
+Command: NUMBA_NUM_THREADS=1 python studies/accretion_resolution.py
+
+    NUMBA_NUM_THREADS=1 python studies/accretion_resolution.py [--orbits 10] [--n 2000 4000 8000 16000]
 
 The reference gap run of the `figures` profile as the workflow composes it (workflow/scripts/
 study.py: 1-10 AU, 0.01 Msun, Jupiter on a fixed orbit at 5.2 AU accreting at fixed mass inside

@@ -1,13 +1,16 @@
 """The viscous ring (the appendix set-up) under both schemes: does the default scheme keep the
 ring's conclusions?
 
-    python benchmarks/ring_schemes.py [N ...]     (default 10000 20000 40000)
+Docs: docs/stability.md, "A quiet disc", "The viscous ring under both schemes" (table).
+Command: python studies/ring_schemes.py 10000 20000 40000
+
+    python studies/ring_schemes.py [N ...]     (default 10000 20000 40000)
 
 For each N and scheme (paper, quiet): the ring with physical nu only, with nu + bulk + XSPH, and
 with nu = 0 and no paper term (so quiet leaves only its reconstructed-jump viscosity), each to
 6e5 s; nu_eff / nu0 from the fitted spreading (sphcore.ringtest.effective_nu_from_spreading) and
 the L1 error against the analytic nu0 profile at 0, 3e5 and 6e5 s. Writes
-results/benchmarks/ring_schemes.csv and prints a Markdown table. One process, one numba thread.
+results/studies/ring_schemes.csv and prints a Markdown table. One process, one numba thread.
 """
 import csv
 import os
@@ -32,8 +35,8 @@ def main(sizes):
             rows.append(row)
             print(f"| {n} | {variant} | {scheme} | {row['nu_eff']:.3f} | {row['l1_0']:.3f} / {row['l1_mid']:.3f} / "
                   f"{row['l1_end']:.3f} | {row['wall_s']:.0f} |", flush=True)
-    os.makedirs("results/benchmarks", exist_ok=True)
-    with open("results/benchmarks/ring_schemes.csv", "w", newline="") as fh:
+    os.makedirs("results/studies", exist_ok=True)
+    with open("results/studies/ring_schemes.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
