@@ -54,6 +54,7 @@ SNAPSHOTS = (0.0, 1.0, 10.0, 20.0, 50.0, 100.0)   # orbits
 GRID_COLUMNS = {0.0: "sigma_t0", 1.0: "sigma_1orb", 10.0: "sigma_10orb", 20.0: "sigma_20orb"}
 BINS, R_MIN, R_MAX = 60, 1.0, 10.0
 Q_PLANET = 9.55e-4           # 1 Mjup / 1 Msun
+DISC = {"r_in": 1.0, "r_out": 10.0, "mass": 0.01, "sigma_slope": 0.75}   # the grid's disc (studies/refs)
 
 
 def grid_reference():
@@ -67,7 +68,7 @@ def config(n, neighbours, seed, variant):
     from sphcore.config import validate
     cfg = {
         "name": "grid_gap",
-        "disc": {"n_particles": n, "r_in": 1.0, "r_out": 10.0, "mass": 0.01, "sigma_slope": 0.75, "seed": seed},
+        "disc": {"n_particles": n, **DISC, "seed": seed},
         "eos": {"h_over_r": 0.05},
         "viscosity": {"nu": 1.0e15},
         "sph": {"n_neighbours": neighbours},
@@ -86,28 +87,36 @@ def config(n, neighbours, seed, variant):
 
 
 def gap_numbers(r, f):
-    """f_min and its radius, the edge peaks, the half-depth width of a profile f(r) = Sigma/Sigma_0."""
+    """f_min and its radius, the edge peaks, the half-depth width of a profile f(r) = Sigma/Sigma_0.
+    The band within one Roche radius of the orbit (the planet's envelope) is left out: the
+    minimum and the peaks are sought outside it, 2 R_L away for the peaks, and the walk from the
+    minimum to the half-depth points steps over it."""
     import numpy as np
+    from sphcore.analytic import eggleton_roche_radius
     r, f = np.asarray(r), np.asarray(f)
+    r_l = eggleton_roche_radius(Q_PLANET, A_PLANET)
     ok = np.isfinite(f)
-    inside = ok & (r >= GAP_RANGE[0]) & (r <= GAP_RANGE[1])
+    band = np.abs(r - A_PLANET) < r_l
+    inside = ok & ~band & (r >= GAP_RANGE[0]) & (r <= GAP_RANGE[1])
     k = np.flatnonzero(inside)[np.argmin(f[inside])]
     f_min, r_min = float(f[k]), float(r[k])
     out = {"f_min": f_min, "r_min": r_min}
-    for side, sel in (("in", ok & (r >= L1_RANGE[0]) & (r <= A_PLANET)), ("out", ok & (r >= A_PLANET) & (r <= L1_RANGE[1]))):
+    far = np.abs(r - A_PLANET) >= 2.0 * r_l
+    for side, sel in (("in", ok & far & (r >= L1_RANGE[0]) & (r <= A_PLANET)),
+                      ("out", ok & far & (r >= A_PLANET) & (r <= L1_RANGE[1]))):
         j = np.flatnonzero(sel)[np.argmax(f[sel])]
         out[f"peak_{side}"], out[f"r_peak_{side}"] = float(f[j]), float(r[j])
     half = 0.5 * (1.0 + f_min)
     edges = []
     for step in (-1, 1):        # walk out from the minimum to the first crossing of half depth
         j = k
-        while 0 <= j + step < r.size and ok[j + step] and f[j + step] < half:
+        while 0 <= j + step < r.size and ok[j + step] and (f[j + step] < half or band[j + step]):
             j += step
         if not (0 <= j + step < r.size and ok[j + step]):
             edges.append(float("nan"))
             continue
-        a, b = f[j], f[j + step]
-        edges.append(float(r[j] + (r[j + step] - r[j]) * (half - a) / (b - a)) if b != a else float(r[j]))
+        lo, hi = f[j], f[j + step]
+        edges.append(float(r[j] + (r[j + step] - r[j]) * (half - lo) / (hi - lo)) if hi != lo else float(r[j]))
     out["width"] = edges[1] - edges[0]
     return out
 
@@ -234,11 +243,14 @@ def summary_line(r):
              json.dumps(r["variant"]) if r["variant"] else "-"]
     s20 = _snap(r, 20.0)
     cells.append(f"{r['cpu_s'] / 3600 * (20.0 / r['orbits'] if s20 else 1):.3f}")
+    from sphcore import initial, units
     r_grid, grid = grid_reference()
-    for s in r["snapshots"]:          # from the stored profile (runs made before the column existed too)
+    for s in r["snapshots"]:          # again from the stored profile, so that every line is judged alike
+        rk, sk = np.asarray(s["r"]), np.asarray(s["sigma"])
+        s.update(gap_numbers(rk, sk / units.sigma_code_to_cgs(initial.power_law_sigma(rk, DISC["mass"], DISC["r_in"], DISC["r_out"],
+                                                                                    DISC["sigma_slope"]))))
         if s["t_orbits"] in grid:
-            s["L1_no_roche"] = l1_against_grid(np.asarray(s["r"]), np.asarray(s["sigma"]), r_grid, grid[s["t_orbits"]],
-                                               exclude_roche=True)
+            s["L1_no_roche"] = l1_against_grid(rk, sk, r_grid, grid[s["t_orbits"]], exclude_roche=True)
     for key, fmt in (("L1", "{:.3f}"), ("L1_no_roche", "{:.3f}"), ("bins_L1", "{:.3f}"), ("f_min", "{:.3f}"),
                      ("bins_f_min", "{:.3f}"), ("mass_kept", "{:.3f}")):
         vals = [_snap(r, t) for t in (10.0, 20.0)]
@@ -257,7 +269,7 @@ def summary():
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(summary_line(r))
-    later = [r for r in rows if any(s["t_orbits"] > 20 for s in r["snapshots"])]
+    later = rows
     if later:
         print("\n| run | orbits | f_min (r) | inner peak (r) | outer peak (r) | half-depth width [AU] | mass kept |")
         print("|---|---|---|---|---|---|---|")
