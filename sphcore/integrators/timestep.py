@@ -131,28 +131,53 @@ def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag, out=None, lmax=Non
 
 
 @njit(cache=True)
+def _leaf_marked(out, leaf, leaf_size):
+    """Is every particle of `leaf` already marked in out (a mask that only grows)?"""
+    for j in range(leaf * leaf_size, min(out.size, (leaf + 1) * leaf_size)):
+        if out[j] == 0:
+            return False
+    return True
+
+
+@njit(cache=True)
 def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, out=None):
     """uint8 mask of the particles j within reach (hmax_L + h_j) of the box of a leaf L that
     holds an active particle (box, hmax from `leafpass.leaf_candidates`; p2 leaves at the bottom
     level): a superset of the neighbours of the active particles (r_ij < h_i + h_j), whose
     Sigma, divergence, stress and pressure the force on an active particle needs; reach > 1
     covers a growth of h after the density pass. One box-point test per candidate particle.
-    out: a uint8 buffer (n) to use instead of a new array."""
+    out: a uint8 buffer (n) to use instead of a new array.
+
+    The mask is a union over (leaf, candidate, particle), so its order and the skipping of what is
+    already marked do not change it: first every leaf L's own particles (L among its candidates),
+    which marks the leaves that hold active particles whole, then the other candidates, skipping
+    a leaf whose particles are all marked and a particle already marked (with held annuli the
+    force rows are nearly every row: the second sweep then tests only the leaves near them)."""
     n = active.size
     n_leaf = cstart.size - 1
     out = zeroed_mask(out, n)
-    for leaf in range(n_leaf):
-        if not leaf_holds_active(active, leaf, leaf_size):
-            continue
-        bl = p2 + leaf
-        for c in range(cstart[leaf], cstart[leaf + 1]):
-            j0 = cleaf[c] * leaf_size
-            for j in range(j0, min(n, j0 + leaf_size)):
-                dx = max(box[bl, 0] - x[j], 0.0, x[j] - box[bl, 1])
-                dy = max(box[bl, 2] - y[j], 0.0, y[j] - box[bl, 3])
-                s = reach * (box[bl, 4] + h[j])
-                if dx * dx + dy * dy < s * s:
-                    out[j] = 1
+    for sweep in range(2):
+        for leaf in range(n_leaf):
+            if not leaf_holds_active(active, leaf, leaf_size):
+                continue
+            bl = p2 + leaf
+            for c in range(cstart[leaf], cstart[leaf + 1]):
+                other = cleaf[c]
+                if (other == leaf) != (sweep == 0):
+                    continue
+                if sweep == 1 and _leaf_marked(out, other, leaf_size):
+                    continue
+                j0 = other * leaf_size
+                bx0 = box[bl, 0]
+                bx1 = box[bl, 1]
+                by0 = box[bl, 2]
+                by1 = box[bl, 3]
+                bh = box[bl, 4]
+                for j in range(j0, min(n, j0 + leaf_size)):   # branch-free: marking twice is marking once
+                    dx = max(bx0 - x[j], 0.0, x[j] - bx1)
+                    dy = max(by0 - y[j], 0.0, y[j] - by1)
+                    s = reach * (bh + h[j])
+                    out[j] |= np.uint8(dx * dx + dy * dy < s * s)
     return out
 
 
@@ -168,32 +193,46 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
     leaves, and the kernel gradient is exactly 0 beyond h_i + h_j). Exact where `needed_rows_box`
     is a superset from leaf boxes (a leaf of sparse disc particles and held ones spans far more
     than their supports). Serial: out[j] is set from every row it neighbours. out: a uint8
-    buffer (n) to use instead of a new array."""
+    buffer (n) to use instead of a new array.
+
+    The mask is a union, so the rows are marked first and the pair tests skip what is already
+    marked: a leaf whose candidates are all marked tests nothing (with held annuli the rows are
+    nearly every particle and only the leaves near the held ones test pairs)."""
     n = rows.size
     n_leaf = cstart.size - 1
     out = zeroed_mask(out, n)
+    for i in range(n):
+        if rows[i] != 0:
+            out[i] = 1
     grow = 1.0 + NEIGHBOUR_MARGIN
     for leaf in range(n_leaf):
         c0 = cstart[leaf]
         n_c = cstart[leaf + 1] - c0
+        if not leaf_holds_active(rows, leaf, leaf_size):
+            continue
+        done = True
+        for k in range(n_c):
+            if not _leaf_marked(out, cleaf[c0 + k], leaf_size):
+                done = False
+                break
+        if done:
+            continue
         for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
             if rows[i] == 0:
                 continue
-            out[i] = 1
             xi = x[i]
             yi = y[i]
             hi = h[i]
             row = leaf_size * c0 + (i - leaf * leaf_size) * n_c
             for k in range(n_c):
-                if flags[row + k] == 0:
+                if flags[row + k] == 0 or _leaf_marked(out, cleaf[c0 + k], leaf_size):
                     continue
                 j0 = cleaf[c0 + k] * leaf_size
-                for j in range(j0, min(n, j0 + leaf_size)):
+                for j in range(j0, min(n, j0 + leaf_size)):   # branch-free: marking twice is marking once
                     dx = xi - x[j]
                     dy = yi - y[j]
                     s = grow * (hi + h[j])
-                    if dx * dx + dy * dy < s * s:
-                        out[j] = 1
+                    out[j] |= np.uint8(dx * dx + dy * dy < s * s)
     return out
 
 
