@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..sph.leafpass import leaf_holds_active, zeroed_mask
+from ..sph.leafpass import leaf_holds_active
 
 
 @njit(parallel=True, cache=True)
@@ -130,16 +130,21 @@ def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag, out=None, lmax=Non
     return out
 
 
-@njit(cache=True)
-def _leaf_marked(out, leaf, leaf_size):
-    """Is every particle of `leaf` already marked in out (a mask that only grows)?"""
-    for j in range(leaf * leaf_size, min(out.size, (leaf + 1) * leaf_size)):
-        if out[j] == 0:
-            return False
-    return True
+@njit(inline="always", cache=True)
+def _position(cleaf, c0, c1, leaf):
+    """The index c in [c0, c1) with cleaf[c] == leaf (a leaf's candidates are ascending), or -1."""
+    lo = c0
+    hi = c1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cleaf[mid] < leaf:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < c1 and cleaf[lo] == leaf else -1
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, out=None):
     """uint8 mask of the particles j within reach (hmax_L + h_j) of the box of a leaf L that
     holds an active particle (box, hmax from `leafpass.leaf_candidates`; p2 leaves at the bottom
@@ -148,43 +153,47 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
     covers a growth of h after the density pass. One box-point test per candidate particle.
     out: a uint8 buffer (n) to use instead of a new array.
 
-    The mask is a union over (leaf, candidate, particle), so its order and the skipping of what is
-    already marked do not change it: first every leaf L's own particles (L among its candidates),
-    which marks the leaves that hold active particles whole, then the other candidates, skipping
-    a leaf whose particles are all marked and a particle already marked (with held annuli the
-    force rows are nearly every row: the second sweep then tests only the leaves near them)."""
+    Gather form: leaf K tests its own particles against the boxes of the leaves L among its
+    candidates that hold an active particle, which are the leaves that have K among theirs (the
+    candidate test of `neighbours._leaf_candidates` is symmetric in L and K, and every leaf in the
+    list of a walked leaf was walked too, `derivs.candidates`). So the particles of K are
+    written by one thread only, and the mask, a union, is the one of the candidate lists of the
+    active leaves; a leaf stops at the first L that leaves all of its particles marked."""
     n = active.size
     n_leaf = cstart.size - 1
-    out = zeroed_mask(out, n)
-    for sweep in range(2):
-        for leaf in range(n_leaf):
+    if out is None:
+        out = np.empty(n, dtype=np.uint8)
+    for other in prange(n_leaf):
+        j0 = other * leaf_size
+        j1 = min(n, j0 + leaf_size)
+        for j in range(j0, j1):
+            out[j] = 0
+        for c in range(cstart[other], cstart[other + 1]):
+            leaf = cleaf[c]
             if not leaf_holds_active(active, leaf, leaf_size):
                 continue
             bl = p2 + leaf
-            for c in range(cstart[leaf], cstart[leaf + 1]):
-                other = cleaf[c]
-                if (other == leaf) != (sweep == 0):
-                    continue
-                if sweep == 1 and _leaf_marked(out, other, leaf_size):
-                    continue
-                j0 = other * leaf_size
-                bx0 = box[bl, 0]
-                bx1 = box[bl, 1]
-                by0 = box[bl, 2]
-                by1 = box[bl, 3]
-                bh = box[bl, 4]
-                for j in range(j0, min(n, j0 + leaf_size)):   # branch-free: marking twice is marking once
-                    dx = max(bx0 - x[j], 0.0, x[j] - bx1)
-                    dy = max(by0 - y[j], 0.0, y[j] - by1)
-                    s = reach * (bh + h[j])
-                    out[j] |= np.uint8(dx * dx + dy * dy < s * s)
+            bx0 = box[bl, 0]
+            bx1 = box[bl, 1]
+            by0 = box[bl, 2]
+            by1 = box[bl, 3]
+            bh = box[bl, 4]
+            every = 1
+            for j in range(j0, j1):   # branch-free: marking twice is marking once
+                dx = max(bx0 - x[j], 0.0, x[j] - bx1)
+                dy = max(by0 - y[j], 0.0, y[j] - by1)
+                s = reach * (bh + h[j])
+                out[j] |= np.uint8(dx * dx + dy * dy < s * s)
+                every &= out[j]
+            if every:
+                break
     return out
 
 
 NEIGHBOUR_MARGIN = 1e-6   # relative margin of `neighbour_rows` over the kernel support h_i + h_j
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
     """uint8 mask of the rows i with rows[i] != 0 and of their neighbours j, r_ij < (h_i + h_j)
     (1 + NEIGHBOUR_MARGIN), among the particles of i's flagged candidate leaves (`leafpass.leaf_masks`,
@@ -192,43 +201,41 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
     velocity gradient the force pass reads for the rows i (its sums run over the same flagged
     leaves, and the kernel gradient is exactly 0 beyond h_i + h_j). Exact where `needed_rows_box`
     is a superset from leaf boxes (a leaf of sparse disc particles and held ones spans far more
-    than their supports). Serial: out[j] is set from every row it neighbours. out: a uint8
-    buffer (n) to use instead of a new array.
+    than their supports). out: a uint8 buffer (n) to use instead of a new array.
 
-    The mask is a union, so the rows are marked first and the pair tests skip what is already
-    marked: a leaf whose candidates are all marked tests nothing (with held annuli the rows are
-    nearly every particle and only the leaves near the held ones test pairs)."""
+    Gather form, as `needed_rows_box`: a leaf K with a particle that is not a row tests those
+    against the rows i of the leaves L among its candidates (the leaves that have K among
+    theirs) whose flag for K is set; its particles are written by one thread only. With held
+    annuli the rows are nearly every particle, and only the leaves that hold held particles
+    test pairs."""
     n = rows.size
     n_leaf = cstart.size - 1
-    out = zeroed_mask(out, n)
-    for i in range(n):
-        if rows[i] != 0:
-            out[i] = 1
+    if out is None:
+        out = np.empty(n, dtype=np.uint8)
     grow = 1.0 + NEIGHBOUR_MARGIN
-    for leaf in range(n_leaf):
-        c0 = cstart[leaf]
-        n_c = cstart[leaf + 1] - c0
-        if not leaf_holds_active(rows, leaf, leaf_size):
+    for other in prange(n_leaf):
+        j0 = other * leaf_size
+        j1 = min(n, j0 + leaf_size)
+        every = 1
+        for j in range(j0, j1):
+            out[j] = 1 if rows[j] != 0 else 0
+            every &= out[j]
+        if every:
             continue
-        done = True
-        for k in range(n_c):
-            if not _leaf_marked(out, cleaf[c0 + k], leaf_size):
-                done = False
-                break
-        if done:
-            continue
-        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-            if rows[i] == 0:
+        for c in range(cstart[other], cstart[other + 1]):
+            leaf = cleaf[c]
+            c0 = cstart[leaf]
+            n_c = cstart[leaf + 1] - c0
+            k = _position(cleaf, c0, c0 + n_c, other) - c0
+            if k < 0:
                 continue
-            xi = x[i]
-            yi = y[i]
-            hi = h[i]
-            row = leaf_size * c0 + (i - leaf * leaf_size) * n_c
-            for k in range(n_c):
-                if flags[row + k] == 0 or _leaf_marked(out, cleaf[c0 + k], leaf_size):
+            for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
+                if rows[i] == 0 or flags[leaf_size * c0 + (i - leaf * leaf_size) * n_c + k] == 0:
                     continue
-                j0 = cleaf[c0 + k] * leaf_size
-                for j in range(j0, min(n, j0 + leaf_size)):   # branch-free: marking twice is marking once
+                xi = x[i]
+                yi = y[i]
+                hi = h[i]
+                for j in range(j0, j1):   # branch-free: marking twice is marking once
                     dx = xi - x[j]
                     dy = yi - y[j]
                     s = grow * (hi + h[j])

@@ -45,7 +45,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
     walk = box
     if slack > 0.0:
         walk = walk_buf[:box.shape[0]]
-        for k in range(box.shape[0]):
+        for k in prange(box.shape[0]):
             for f in range(4):
                 walk[k, f] = box[k, f]
             walk[k, 4] = box[k, 4] * (1.0 + slack)

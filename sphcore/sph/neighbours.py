@@ -115,43 +115,59 @@ def hilbert_order(x, y, ws=None):
                                ws.array("hilbert_iy", n, dtype=np.int64)))
     return radix_argsort(keys, ws.array("hilbert_order", n, dtype=np.int64),
                          ws.array("hilbert_ix", n, dtype=np.int64), ws.array("hilbert_iy", n, dtype=np.int64),
-                         ws.array("radix_count", RADIX, dtype=np.int64))
+                         ws.array("radix_count", RADIX_CHUNKS * RADIX, dtype=np.int64))
 
 
 RADIX = 1 << 11   # digit values of `radix_argsort` (3 passes for the 32-bit Hilbert keys)
+RADIX_CHUNKS = 8  # contiguous chunks of the keys, counted and scattered in parallel (any number gives the same order)
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
+def _radix_pass(src_k, src_i, dst_k, dst_i, shift, count):
+    """One stable counting pass on the digit (key >> shift) & (RADIX - 1), src -> dst. The keys
+    are cut into count.size // RADIX contiguous chunks; chunk ch's elements of digit d go to
+    dst[count[ch RADIX + d] ...] in their order, after those of digit d of the chunks before it
+    (the offsets of a serial prefix over (digit, chunk)): the order of the serial pass."""
+    n = src_k.size
+    chunks = max(1, count.size // RADIX)
+    size = (n + chunks - 1) // chunks
+    for ch in prange(chunks):
+        base = ch * RADIX
+        for d in range(RADIX):
+            count[base + d] = 0
+        for i in range(ch * size, min(n, (ch + 1) * size)):
+            count[base + ((src_k[i] >> shift) & (RADIX - 1))] += 1
+    total = 0
+    for d in range(RADIX):
+        for ch in range(chunks):
+            c = count[ch * RADIX + d]
+            count[ch * RADIX + d] = total
+            total += c
+    for ch in prange(chunks):
+        base = ch * RADIX
+        for i in range(ch * size, min(n, (ch + 1) * size)):
+            d = base + ((src_k[i] >> shift) & (RADIX - 1))
+            pos = count[d]
+            dst_i[pos] = src_i[i]
+            dst_k[pos] = src_k[i]
+            count[d] = pos + 1
+
+
+@njit(parallel=True, cache=True)
 def radix_argsort(keys, order, scratch_index, scratch_key, count):
     """Stable argsort of non-negative int64 keys < 2^33 (LSD radix sort, 11-bit digits) into
-    order, with scratch arrays of the same size and count[RADIX]: no allocation (keys is
-    overwritten). Equal to np.argsort(keys, kind="stable"), the one stable order."""
+    order, with scratch arrays of the same size and count[k RADIX] (k chunks, `_radix_pass`): no allocation
+    (keys is overwritten). Equal to np.argsort(keys, kind="stable"), the one stable order
+    (`_radix_pass`: the chunks are counted and scattered in parallel)."""
     n = keys.size
-    src_i, dst_i = order, scratch_index
-    src_k, dst_k = keys, scratch_key
-    for i in range(n):
+    for i in prange(n):
         order[i] = i
-    passes = 3
-    for p in range(passes):
-        shift = 11 * p
-        count[:] = 0
-        for i in range(n):
-            count[(src_k[i] >> shift) & (RADIX - 1)] += 1
-        total = 0
-        for d in range(RADIX):
-            c = count[d]
-            count[d] = total
-            total += c
-        for i in range(n):
-            d = (src_k[i] >> shift) & (RADIX - 1)
-            dst_i[count[d]] = src_i[i]
-            dst_k[count[d]] = src_k[i]
-            count[d] += 1
-        src_i, dst_i = dst_i, src_i
-        src_k, dst_k = dst_k, src_k
+    _radix_pass(keys, order, scratch_key, scratch_index, 0, count)
+    _radix_pass(scratch_key, scratch_index, keys, order, 11, count)
+    _radix_pass(keys, order, scratch_key, scratch_index, 22, count)
     # after an odd number of passes the result is in scratch_index
-    for i in range(n):
-        order[i] = src_i[i]
+    for i in prange(n):
+        order[i] = scratch_index[i]
     return order
 
 
@@ -166,12 +182,13 @@ def tree_size(n):
     return n_leaf, p2
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def build_tree(x, y, h, out=None):
     """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over sorted particles.
 
     Returns (box[n_nodes, 5], n_leaf_pow2). Empty nodes have an inverted box and hmax = -1.
     out: a (rows >= 2 p2, 5) buffer to use (its first 2 p2 rows), else a new array.
+    The leaves in parallel (each from its particles in order), the levels above serially.
     """
     n = x.size
     n_leaf, p2 = tree_size(n)
@@ -179,20 +196,30 @@ def build_tree(x, y, h, out=None):
         box = out[:2 * p2]
     else:
         box = np.empty((2 * p2, 5))
-    for k in range(2 * p2):
+    for k in range(p2):
         box[k, 0] = np.inf
         box[k, 1] = -np.inf
         box[k, 2] = np.inf
         box[k, 3] = -np.inf
         box[k, 4] = -1.0
-    for leaf in range(n_leaf):
-        k = p2 + leaf
+    for leaf in prange(p2):
+        x0 = np.inf
+        x1 = -np.inf
+        y0 = np.inf
+        y1 = -np.inf
+        hm = -1.0
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            box[k, 0] = min(box[k, 0], x[i])
-            box[k, 1] = max(box[k, 1], x[i])
-            box[k, 2] = min(box[k, 2], y[i])
-            box[k, 3] = max(box[k, 3], y[i])
-            box[k, 4] = max(box[k, 4], h[i])
+            x0 = min(x0, x[i])
+            x1 = max(x1, x[i])
+            y0 = min(y0, y[i])
+            y1 = max(y1, y[i])
+            hm = max(hm, h[i])
+        k = p2 + leaf
+        box[k, 0] = x0
+        box[k, 1] = x1
+        box[k, 2] = y0
+        box[k, 3] = y1
+        box[k, 4] = hm
     for k in range(p2 - 1, 0, -1):
         a = 2 * k
         b = 2 * k + 1
