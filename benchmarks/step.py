@@ -21,8 +21,8 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _util  # noqa: E402
 
-PASSES = ("reorder", "leaf_candidates", "leaf_neighbours", "leaf_density", "leaf_gradient", "shear_tensor", "leaf_force",
-          "gas_accel_from_bodies", "particle_timesteps")
+PASSES = ("reorder", "leaf_candidates", "needed_rows_box", "leaf_neighbours", "neighbour_rows", "leaf_density",
+          "leaf_gradient", "shear_tensor", "leaf_force", "gas_accel_from_bodies", "particle_timesteps")
 LIST_PASSES = ("neighbour_list", "density_sum", "gradient_pass", "shear_tensor", "force_pass")
 
 

@@ -110,7 +110,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         cand = candidates(rows, x, y, h, SLACK, ws, timer)
         # Sigma of the neighbours of active particles, with a margin for the growth of h
         if not full:
-            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0 + SLACK, ws.array("need", n, dtype=np.uint8))
+            need = timer("needed_rows_box", needed_rows_box, rows, x, y, h, *cand, LEAF, 1.0 + SLACK,
+                         ws.array("need", n, dtype=np.uint8))
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)
@@ -127,19 +128,23 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         cand_walk = cand[0]
         cand = reuse_candidates(cand, x, y, h_old, h, SLACK, ws)
         if not full and own is None and cand[0] is not cand_walk:   # h grew by more than SLACK: a new walk
-            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
+            need = timer("needed_rows_box", needed_rows_box, rows, x, y, h, *cand, LEAF, 1.0,
+                         ws.array("need", n, dtype=np.uint8))
         gas.sigma = sigma
     else:
         cand = candidates(rows, x, y, h, 0.0, ws, timer)
         if not full and own is None:
-            need = needed_rows_box(rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
+            need = timer("needed_rows_box", needed_rows_box, rows, x, y, h, *cand, LEAF, 1.0,
+                         ws.array("need", n, dtype=np.uint8))
     gas.h = h
     if own is not None:   # flags for the rows near the force rows (their leaves' boxes), then the gradient
         # rows: the force rows' neighbours only (module docstring)
-        need = needed_rows_box(force_rows, x, y, h, *cand, LEAF, 1.0, ws.array("need", n, dtype=np.uint8))
+        need = timer("needed_rows_box", needed_rows_box, force_rows, x, y, h, *cand, LEAF, 1.0,
+                     ws.array("need", n, dtype=np.uint8))
     nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
     if own is not None:
-        need = neighbour_rows(force_rows, x, y, h, *nb, LEAF, ws.array("need_exact", n, dtype=np.uint8))
+        need = timer("neighbour_rows", neighbour_rows, force_rows, x, y, h, *nb, LEAF,
+                     ws.array("need_exact", n, dtype=np.uint8))
     want_gradient = needs_velocity_gradient(visc)
     cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
