@@ -1,7 +1,7 @@
 """A/B timing of the full step of two or more source trees, alternated step by step in one process.
 
     NUMBA_NUM_THREADS=1 python benchmarks/ab_step.py TREE_A TREE_B [TREE_A ...] [--n 100000]
-                                                     [--steps 30] [--individual]
+                                                     [--steps 30] [--individual] [--passes]
 
 Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../base HEAD~1`);
 its `sphcore/` is copied to a temporary package `sphcore_<k>` and imported side by side (numba
@@ -9,10 +9,14 @@ compiles each copy once, into the temporary directory). Every tree gets the refe
 params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --steps timed
 steps, the trees taking turns step by step so that they see the same machine load. Naming a
 tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
-of each, its ratio to the first, and whether its particle state is bitwise the first's.
+of each, its ratio to the first, and whether its particle state is bitwise the first's, and the
+1-minute load average. With --passes also the wall ms per step of every pass that the tree's
+`derivs.evaluate` calls through its timer (`Simulation.timer`), as a table; what a tree does
+not time falls into "rest of the step".
 """
 import argparse
 import importlib
+import os
 import shutil
 import sys
 import tempfile
@@ -32,6 +36,7 @@ def main():
     ap.add_argument("--n", type=int, default=100000)
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--individual", action="store_true", help="individual timesteps (one cycle per step)")
+    ap.add_argument("--passes", action="store_true", help="also the wall time of every timed pass")
     a = ap.parse_args()
     import numpy as np
     import yaml
@@ -53,8 +58,22 @@ def main():
         sim.step()
         sim.step()
         sims.append(sim)
+    passes = [{} for _ in sims]
+
+    def timer_into(acc):
+        def timed(name, f, *args, **kwargs):
+            t0 = time.perf_counter()
+            out = f(*args, **kwargs)
+            acc[name] = acc.get(name, 0.0) + time.perf_counter() - t0
+            return out
+        return timed
+    if a.passes:
+        for sim, acc in zip(sims, passes):
+            sim.timer = timer_into(acc)
     wall = [0.0] * len(sims)
+    loads = []
     for _ in range(a.steps):
+        loads.append(os.getloadavg()[0])
         for k, sim in enumerate(sims):
             t0 = time.perf_counter()
             sim.step()
@@ -65,6 +84,17 @@ def main():
         same = set(fields) == set(ref) and all(np.array_equal(fields[q], ref[q]) for q in ref)
         print(f"{tree}: {1e3 * wall[k] / a.steps:.1f} ms/step wall, ratio to the first {wall[k] / wall[0]:.3f}, "
               f"state bitwise the first's: {same}")
+    print(f"1-minute load average {min(loads):.2f}-{max(loads):.2f}")
+    if a.passes:
+        names = list(dict.fromkeys(k for acc in passes for k in acc))
+        print("| pass | " + " | ".join(f"{k}: {t}" for k, t in enumerate(a.trees)) + " |")
+        print("|---|" + "---|" * len(a.trees))
+        for name in names + ["rest of the step", "step"]:
+            cells = []
+            for k in range(len(a.trees)):
+                v = {"step": wall[k], "rest of the step": wall[k] - sum(passes[k].values())}.get(name, passes[k].get(name))
+                cells.append("" if v is None else f"{1e3 * v / a.steps:.1f}")
+            print(f"| {name} | " + " | ".join(cells) + " |")
     shutil.rmtree(tmp, ignore_errors=True)
 
 
