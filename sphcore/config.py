@@ -21,8 +21,9 @@ class ConfigError(ValueError):
 # Each leaf: (default, type, comment). Types: float, int, bool, str, or a tuple of allowed strings.
 DEFAULTS = {
     "name": ("run", str, "run name, used for output files"),
-    "scheme": (("quiet", "paper"), str, "preset of the method switches (SCHEMES) under the file's own values: "
-                                        "quiet (the default) or paper (the paper's exact scheme)"),
+    "scheme": (("quiet", "paper", "mfm"), str, "preset of the method switches (SCHEMES) under the file's own "
+                                               "values: quiet (the default), paper (the paper's exact scheme) or mfm "
+                                               "(quiet's disc edges with the meshless finite-mass hydrodynamics)"),
     "setup": (("disc", "ring"), str, "initial condition: protoplanetary disc or viscous ring"),
     "star_mass": (1.0, float, "central star mass [Msun]"),
     "disc": {
@@ -86,6 +87,16 @@ DEFAULTS = {
         "gradient": (("standard", "iad0"), str, "pressure gradient: the standard kernel gradient (the paper's) or the "
                                                 "conservative integral approach IAD0 (Garcia-Senz et al. 2012)"),
     },
+    "mfm": {
+        "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
+                                 "the SPH pressure and viscosity terms: exact isothermal Riemann solver at the "
+                                 "effective faces, Navier-Stokes shear stress with viscosity.nu through the same faces; "
+                                 "needs viscosity.bulk, xsph, mg, rav off, shear_form flebbe, sph.gradient standard"),
+        "slope_beta": (1.0, float, "beta of the per-particle slope limiter of the reconstruction (>= 1 keeps the face "
+                                   "values within the neighbours' range; larger limits more)"),
+        "pair_overshoot": (0.5, float, "pairwise limiter: a face value may leave the range of its pair's two values by "
+                                       "this fraction of their difference"),
+    },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {
         "gas_softening": (0.1, float, "softening of the planet potential felt by gas [Roche radii]"),
@@ -122,10 +133,15 @@ DEFAULTS = {
 # wave-damping zones inside the disc edges, an equilibrium start and held annuli of 2.5 h beyond
 # the open boundaries (docs/stability.md, "A quiet disc": the variant that came closest to a
 # quiet disc, at 1.3x the cost per particle-step).
+# mfm: the meshless finite-mass hydrodynamics (docs/stability.md, "A linearly consistent scheme:
+# MFM") with the quiet scheme's disc edges (damping zones, equilibrium start, held annuli); the
+# SPH dissipation terms off (the Riemann solver's upwinding takes their place).
 SCHEMES = {
     "paper": {},
     "quiet": {"viscosity": {"rav": True},
               "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
+    "mfm": {"mfm": {"enabled": True}, "viscosity": {"bulk": False, "xsph": False},
+            "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
 }
 
 PLANET_DEFAULTS = {
@@ -240,6 +256,17 @@ def _check_physics(cfg):
                   "output.t_ref_radius",
                   "output.profile_r_min", "output.profile_r_max"):
         _positive(cfg, field, allow_zero=True)
+    if cfg["mfm"]["enabled"]:
+        v = cfg["viscosity"]
+        for field, on in (("viscosity.bulk", v["bulk"]), ("viscosity.xsph", v["xsph"]), ("viscosity.mg", v["mg"]),
+                          ("viscosity.rav", v["rav"]), ("viscosity.shear_form", v["shear_form"] != "flebbe"),
+                          ("sph.gradient", cfg["sph"]["gradient"] != "standard")):
+            if on:
+                raise ConfigError(f"{field}: an SPH term, not used with mfm.enabled (the MFM fluxes replace the SPH "
+                                  f"force terms): turn it off")
+        if cfg["mfm"]["slope_beta"] < 1.0:
+            raise ConfigError(f"mfm.slope_beta: must be >= 1, got {cfg['mfm']['slope_beta']}")
+        _positive(cfg, "mfm.pair_overshoot", allow_zero=True)
     if cfg["viscosity"]["xsph_x"] > 1:
         raise ConfigError(f"viscosity.xsph_x: must be in [0, 1], got {cfg['viscosity']['xsph_x']}")
     if cfg["sph"]["n_neighbours"] < 8:

@@ -38,6 +38,7 @@ from .physics.eos import isothermal
 from .physics.gravity import body_accelerations, gas_accel_from_bodies
 from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
+from .mfm.hydro import mfm_hydro
 from .pointwise import smoothing_length, zero_unless
 from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
@@ -140,6 +141,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
     if own is not None:
         need = neighbour_rows(force_rows, x, y, h, *nb, LEAF, ws.array("need_exact", n, dtype=np.uint8))
+    if params.mfm is not None:   # the MFM scheme family in place of the SPH gradient and force passes
+        return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows,
+                       need, nb, *_mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own,
+                                             rows if force_rows is None else force_rows, need, nb))
     want_gradient = needs_velocity_gradient(visc)
     cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
@@ -170,13 +175,48 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
                          force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n).reshape(5, n)),
                          **force_options(params, gradv, tinv))
+    xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
+    return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need,
+                   nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv)
+
+
+def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_rows, need, nb):
+    """The hydrodynamic terms of the MFM scheme (`mfm.hydro.mfm_hydro`) in the order of `_finish`'s
+    arguments: continuity rate -Sigma div (summation density: used only by the predictions of
+    the integrators), no XSPH, no IAD matrices."""
+    x, y, m, h = gas.x, gas.y, gas.m, gas.h
+    n = x.size
+    cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
+                              (ws.array("cs", n), ws.array("pressure", n)))
+    ax, ay = into("ax"), into("ay")
+    div, n_nb, tau, gradv, vsig = mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer,
+                                            ax, ay)
+    dsigma = np.multiply(sigma, div, out=into("dsigma"))
+    np.negative(dsigma, out=dsigma)
+    if own is not None:   # the held rows' continuity rate: 0
+        zero_unless(own, dsigma)
+    xsph = ws.array("xsph", 1, (2,))
+    xsph[:] = 0.0
+    xs, ys = into("xsph_x"), into("xsph_y")
+    xs[:] = 0.0
+    ys[:] = 0.0
+    return ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, None
+
+
+def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need, nb,
+            ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv):
+    """Gravity of the star and planets on the gas, the new fields into `gas`, the bodies'
+    accelerations and the `Derivs` (steps 4-5 of the module docstring, both scheme families)."""
+    x, y, m = gas.x, gas.y, gas.m
+    n = x.size
+    if force_rows is None:
+        force_rows = rows
     if gas.buffer is not None:   # their rows were not evaluated: no hydrodynamic acceleration
         zero_unless(force_rows, ax)
         zero_unless(force_rows, ay)
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
     timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)
-    xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
     if full:
         gas.ax, gas.ay, gas.dsigma, gas.xsph_x, gas.xsph_y = ax, ay, dsigma, xs, ys
     else:   # field = where(active, new, field)

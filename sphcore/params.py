@@ -13,6 +13,7 @@ import numpy as np
 
 from . import config as config_mod, units
 from .initial import buffer_extent
+from .mfm.hydro import MfmParams
 from .physics.viscosity import ViscositySwitches, switches_from_config
 
 
@@ -91,6 +92,7 @@ class RunParams:
     output: Output
     damping: Damping | None  # wave-damping zones (disc only)
     equilibrium_start: str   # 'none', 'particle' or 'binned' (disc.equilibrium_start)
+    mfm: MfmParams | None = None  # the MFM scheme family (mfm.enabled) in place of the SPH force terms
 
     @property
     def n_planets(self):
@@ -146,7 +148,9 @@ class RunParams:
                    h_max=float(c["sph"]["h_max"]), gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
                    edge_in=edge_in, edge_out=edge_out, integrator=integ, output=output, damping=damping,
-                   equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none")
+                   equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",
+                   mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"])
+                   if c["mfm"]["enabled"] else None)
 
 
 def _time_unit(c):

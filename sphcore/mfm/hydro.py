@@ -1,0 +1,60 @@
+"""The MFM hydrodynamics of one evaluation, as `derivs.evaluate` calls it (`mfm_hydro`)."""
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .passes import N_GRAD, N_LIM, mfm_force, mfm_gradient
+
+
+@dataclass(frozen=True)
+class MfmParams:
+    """The `mfm` section in code units (`config.DEFAULTS['mfm']`)."""
+    slope_beta: float        # beta of the per-particle slope limiter (`passes.slope_limit`)
+    pair_overshoot: float    # overshoot of the pairwise limiter (`passes.pair_limit`)
+
+
+@njit(parallel=True, cache=True)
+def stress(grad, nu, sigma, out):
+    """The Navier-Stokes shear stress tau_i = nu Sigma_i (G + G^T - 2/3 tr G I) of the matrix
+    velocity gradient G_i (rows 2-5 of grad: G^xx, G^xy, G^yx, G^yy), as (n, 3) xx, xy, yy
+    into out: the stress of `physics.viscosity.shear_tensor` (the study's physics, with its 2/3)
+    from the linearly exact gradient."""
+    for i in prange(sigma.size):
+        gxx = grad[2, i]
+        gxy = grad[3, i]
+        gyx = grad[4, i]
+        gyy = grad[5, i]
+        trace = gxx + gyy
+        c = nu * sigma[i]
+        out[i, 0] = c * (2.0 * gxx - 2.0 / 3.0 * trace)
+        out[i, 1] = c * (gxy + gyx)
+        out[i, 2] = c * (2.0 * gyy - 2.0 / 3.0 * trace)
+    return out
+
+
+def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer, ax, ay):
+    """The gradient pass (rows `need`, None: all), the stress and the force pass (rows
+    `force_rows`) into ax, ay. Returns (div, n_nb, tau (n, 3) or (1, 3) zeros without shear,
+    gradv (4, n) the unlimited velocity gradient, vsig)."""
+    n = x.size
+    mp = params.mfm
+    wendland = True if params.wendland else None
+    grads = (ws.array("mfm_omega", n), ws.array("mfm_binv", 3 * n).reshape(3, n),
+             ws.array("mfm_grad", N_GRAD * n).reshape(N_GRAD, n), ws.array("mfm_alpha", N_LIM * n).reshape(N_LIM, n),
+             ws.array("div", n), ws.array("n_nb", n, dtype=np.int32))
+    omega, binv, grad, alpha, div, n_nb = timer("mfm_gradient", mfm_gradient, x, y, vx, vy, sigma, h, *nb,
+                                                mp.slope_beta, need, out=grads, wendland=wendland)
+    if need is not None:
+        div[need == 0] = 0.0
+    want_shear = params.nu > 0.0
+    tau = ws.array("tau", n if want_shear else 1, (3,))
+    if want_shear:
+        timer("stress", stress, grad, params.nu, sigma, tau)
+    else:
+        tau[:] = 0.0
+    ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, *nb,
+                            mp.pair_overshoot, want_shear, force_rows,
+                            out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
+                            wendland=wendland)
+    return div, n_nb, tau, grad[2:], vsig

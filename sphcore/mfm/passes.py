@@ -1,0 +1,353 @@
+"""The MFM leaf passes: matrix gradients with slope limiters, and the face fluxes.
+
+Same leaf structure, neighbour flags and determinism as the SPH passes (`sph/passes.py`,
+`sph/leafpass.py`): row i sums over the particles of its flagged candidate leaves in a fixed
+order, written by one thread. The kernel of a pair is the SPH passes' symmetrised one,
+W_ij = W(|x_i - x_j|, h_ij), h_ij = (h_i + h_j)/2 (M4, or Wendland C4 with wendland=True), so
+the neighbour sets {j : r_ij < h_i + h_j} are those of the SPH passes. (Hopkins 2015 evaluates
+psi_j(x_i) with h_i; with the symmetric kernel the faces keep every property below.)
+
+Definitions (Hopkins 2015, MNRAS 450, 53, sect. 2.1-2.4, eqs. 7-19, with the symmetric W_ij):
+
+    omega_i  = sum_j W_ij                                (number density, j = i included)
+    psi_j(x_i) = W_ij / omega_i,   V_i = 1 / omega_i     (partition of unity, effective volume)
+    E_i      = sum_j (x_j - x_i) (x_j - x_i)^T psi_j(x_i)            (eq. 11; = S_i / omega_i)
+    S_i      = sum_j (x_j - x_i) (x_j - x_i)^T W_ij
+    (grad q)_i = E_i^{-1} sum_j (x_j - x_i) (q_j - q_i) psi_j(x_i)
+               = S_i^{-1} sum_j (x_j - x_i) (q_j - q_i) W_ij           (eq. 12; exact for linear q)
+    A_ij     = V_i E_i^{-1} (x_j - x_i) psi_j(x_i) + V_j E_j^{-1} (x_j - x_i) psi_i(x_j)
+             = W_ij (B_i + B_j) (x_j - x_i),   B_i = S_i^{-1} / omega_i  (eqs. 18-19)
+
+A_ji = -A_ij exactly (bitwise: W_ij and B_i + B_j are symmetric, x_j - x_i changes sign), so the
+pair fluxes conserve linear momentum to round-off. A_ij is not along x_j - x_i: angular momentum
+is conserved to the accuracy of the gradients, as in Hopkins 2015 (sect. 2.5). Where S_i is
+nearly singular (det S_i <= 1e-3 (tr S_i)^2 / 4: neighbours on a line) S_i^{-1} is replaced by
+the isotropic 2 / tr S_i.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
+from ..sph.leafpass import FM
+from ..sph.neighbours import LEAF
+from .riemann import hllc_star, isothermal_star
+
+N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
+N_LIM = 3       # limiter rows: Sigma, vx, vy
+
+
+@njit(inline="always", cache=True)
+def pair_kernel(r, sh, wendland):
+    """W(r, h_ij), h_ij = sh / 2 (sh = h_i + h_j), M4 or (wendland not None) Wendland C4;
+    exactly 0 for r >= sh."""
+    inv = 2.0 / sh
+    q = r * inv
+    if wendland is None:
+        a = max(2.0 - q, 0.0)
+        b = max(1.0 - q, 0.0)
+        return SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
+    return SIGMA_WC4 * inv * inv * w_c4_shape(q)
+
+
+@njit(inline="always", cache=True)
+def slope_limit(grad_norm, dmax, dmin, r_face, beta):
+    """The per-particle slope limiter (Hopkins 2015, appendix B, eq. B3; GIZMO): the factor
+    alpha = min(1, min(dmax, -dmin) / (beta |grad q| r_face)) of the gradient, dmax = max_j
+    (q_j - q_i) >= 0 and dmin = min_j (q_j - q_i) <= 0 over the kernel's neighbours, r_face
+    = max_j r_ij / 2 the farthest face: with beta >= 1 no value reconstructed to a face
+    leaves the range of the neighbours' values. 1 where grad q = 0."""
+    change = beta * grad_norm * r_face
+    lim = min(dmax, -dmin)
+    if change <= lim:
+        return 1.0
+    return max(lim, 0.0) / change
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None, out=None, wendland=None):
+    """Per row i: omega_i, B_i = S_i^{-1} / omega_i, the least-squares gradients of Sigma, v_x,
+    v_y (module docstring), their slope limiters (`slope_limit` with beta), the divergence
+    tr grad v and the neighbour count (pairs with r_ij < h_i + h_j, i excluded).
+
+    out = (omega (n), binv (3, n) rows xx, xy, yy, grad (6, n) rows `N_GRAD`, alpha (3, n) rows
+    `N_LIM`, div (n), n_nb (n) int32), used instead of new arrays; with `active` (uint8) only
+    its rows are evaluated, the others are 0 (binv, grad, alpha) or left as they were."""
+    n = x.size
+    n_leaf = cstart.size - 1
+    if out is None:
+        omega = np.zeros(n)
+        binv = np.zeros((3, n))
+        grad = np.zeros((N_GRAD, n))
+        alpha = np.zeros((N_LIM, n))
+        div = np.zeros(n)
+        n_nb = np.zeros(n, dtype=np.int32)
+    else:
+        omega, binv, grad, alpha, div, n_nb = out
+        if active is not None:
+            binv[:] = 0.0
+            grad[:] = 0.0
+            alpha[:] = 0.0
+    for leaf in prange(n_leaf):
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                continue
+            xi = x[i]
+            yi = y[i]
+            hi = h[i]
+            si = sigma[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            om = 0.0
+            sxx = 0.0
+            sxy = 0.0
+            syy = 0.0
+            gs0 = 0.0
+            gs1 = 0.0
+            gx0 = 0.0
+            gx1 = 0.0
+            gy0 = 0.0
+            gy1 = 0.0
+            smax = 0.0
+            smin = 0.0
+            uxmax = 0.0
+            uxmin = 0.0
+            uymax = 0.0
+            uymin = 0.0
+            r2max = 0.0
+            cnt = 0
+            run0 = 0
+            run1 = 0
+            c0 = cstart[leaf]
+            c_end = cstart[leaf + 1]
+            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
+            for c in range(c0, c_end + 1):
+                other = 0
+                if c < c_end:
+                    other = cleaf[c]
+                    if flags[row + c] == 0:
+                        continue
+                    if other * LEAF == run1 and run1 > run0:
+                        run1 = min(n, run1 + LEAF)
+                        continue
+                j0 = max(run0, 0)
+                nj = max(run1 - j0, 0)
+                for jj in range(nj):
+                    j = j0 + jj
+                    dx = x[j] - xi
+                    dy = y[j] - yi
+                    r2 = dx * dx + dy * dy
+                    sh = hi + h[j]
+                    w = pair_kernel(math.sqrt(r2), sh, wendland)
+                    inside = r2 < sh * sh
+                    om += w
+                    sxx += w * dx * dx
+                    sxy += w * dx * dy
+                    syy += w * dy * dy
+                    ds = sigma[j] - si
+                    dux = vx[j] - vxi
+                    duy = vy[j] - vyi
+                    gs0 += w * ds * dx
+                    gs1 += w * ds * dy
+                    gx0 += w * dux * dx
+                    gx1 += w * dux * dy
+                    gy0 += w * duy * dx
+                    gy1 += w * duy * dy
+                    smax = max(smax, ds if inside else 0.0)
+                    smin = min(smin, ds if inside else 0.0)
+                    uxmax = max(uxmax, dux if inside else 0.0)
+                    uxmin = min(uxmin, dux if inside else 0.0)
+                    uymax = max(uymax, duy if inside else 0.0)
+                    uymin = min(uymin, duy if inside else 0.0)
+                    r2max = max(r2max, r2 if inside else 0.0)
+                    cnt += 1 if inside else 0
+                run0 = other * LEAF
+                run1 = min(n, run0 + LEAF) if c < c_end else run0
+            det = sxx * syy - sxy * sxy
+            tr = sxx + syy
+            if det > 0.25e-3 * tr * tr:
+                ixx = syy / det
+                ixy = -sxy / det
+                iyy = sxx / det
+            else:
+                ixx = 2.0 / tr if tr > 0.0 else 0.0
+                ixy = 0.0
+                iyy = ixx
+            omega[i] = om
+            binv[0, i] = ixx / om
+            binv[1, i] = ixy / om
+            binv[2, i] = iyy / om
+            g0 = ixx * gs0 + ixy * gs1
+            g1 = ixy * gs0 + iyy * gs1
+            g2 = ixx * gx0 + ixy * gx1
+            g3 = ixy * gx0 + iyy * gx1
+            g4 = ixx * gy0 + ixy * gy1
+            g5 = ixy * gy0 + iyy * gy1
+            grad[0, i] = g0
+            grad[1, i] = g1
+            grad[2, i] = g2
+            grad[3, i] = g3
+            grad[4, i] = g4
+            grad[5, i] = g5
+            r_face = 0.5 * math.sqrt(r2max)
+            alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), smax, smin, r_face, beta)
+            alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), uxmax, uxmin, r_face, beta)
+            alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), uymax, uymin, r_face, beta)
+            div[i] = g2 + g5
+            n_nb[i] = cnt - 1
+    return omega, binv, grad, alpha, div, n_nb
+
+
+@njit(inline="always", cache=True)
+def pair_limit(q_face, qi, qj, overshoot):
+    """The pairwise limiter (a simplified form of Hopkins 2015, eq. B2): the face value is
+    kept within [min(q_i, q_j) - d, max(q_i, q_j) + d], d = overshoot |q_i - q_j|. A linear
+    field, whose face values lie between q_i and q_j, is not changed."""
+    lo = min(qi, qj)
+    hi = max(qi, qj)
+    d = overshoot * (hi - lo)
+    return min(max(q_face, lo - d), hi + d)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cleaf, flags, overshoot,
+              want_shear, active=None, out=None, wendland=None, exact=None):
+    """Hydrodynamic acceleration of the MFM faces and the signal velocity.
+
+    For every pair with W_ij > 0 (module docstring for A_ij): the face at the midpoint
+    x_ij = (x_i + x_j)/2 (Hopkins 2015 eq. 20 with the symmetric kernel), the states
+    reconstructed to it with the limited gradients (eq. 21),
+        q_L = q_i + alpha_i^q (grad q)_i . (x_ij - x_i),   q_R = q_j + alpha_j^q (grad q)_j . (x_ij - x_j),
+    for q = Sigma, v_x, v_y, each then passed through `pair_limit` (Sigma also kept >= half the
+    smaller of Sigma_i, Sigma_j), u_L,R = v_L,R . n, n = A_ij / |A_ij|; c_ij^2 = (c_i^2 + c_j^2)/2
+    (c_s^2 at the face to second order); the isothermal Riemann problem gives P* = c_ij^2 Sigma*
+    at the contact, in whose frame there is no mass flux (MFM, sect. 2.4): HLLC
+    (`riemann.hllc_star`), or with exact=True (compile-time) the exact solver
+    (`riemann.isothermal_star`). The momentum equation (eq. 17, with the viscous flux):
+        m_i dv_i/dt = -sum_j (P*_ij A_ij - tau_ij . A_ij),   tau_ij = (tau_i + tau_j)/2,
+    tau the Navier-Stokes shear stress nu Sigma (G + G^T - 2/3 tr G) of the unlimited matrix
+    gradients G (`hydro.stress`; want_shear False: no viscous flux, tau not read). Each pair's
+    flux is antisymmetric to round-off (the faces are, and Sigma* is symmetric under the exchange
+    of L and R with n -> -n): linear momentum is conserved to round-off.
+
+    vsig_i = max_j (c_ij + max(0, -(v_j - v_i) . (x_j - x_i) / r_ij)) over the neighbours: with
+    c_i added by the Courant criterion it is the MFM signal speed c_i + c_j - min(0, v_ij .
+    r_ij / r_ij) of Hopkins 2015 (sect. 2.9). out = (ax, ay, vsig, lgrad): arrays of n and a
+    (6, n) scratch (the limited gradients alpha^q grad q); with `active` (uint8) only its rows
+    are written (vsig 0 elsewhere). Branch-free pair loop with HLLC (pairs outside the support
+    and i itself have A_ij = 0 and add nothing), so it vectorises as the SPH passes do."""
+    n = x.size
+    n_leaf = cstart.size - 1
+    if out is None:
+        ax = np.zeros(n)
+        ay = np.zeros(n)
+        vsig = np.zeros(n)
+        lgrad = np.empty((N_GRAD + 3, n))
+    else:
+        ax, ay, vsig, lgrad = out
+        if active is not None:
+            vsig[:] = 0.0
+    tx = lgrad[N_GRAD]
+    txy = lgrad[N_GRAD + 1]
+    ty = lgrad[N_GRAD + 2]
+    for i in prange(n):   # the limited gradients, so that both rows of a pair use the same numbers
+        for k in range(N_GRAD):
+            lgrad[k, i] = alpha[k // 2, i] * grad[k, i]
+        tx[i] = tau[i, 0] if want_shear else 0.0
+        txy[i] = tau[i, 1] if want_shear else 0.0
+        ty[i] = tau[i, 2] if want_shear else 0.0
+    for leaf in prange(n_leaf):
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                continue
+            xi = x[i]
+            yi = y[i]
+            hi = h[i]
+            si = sigma[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            c2i = cs[i] * cs[i]
+            bi0 = binv[0, i]
+            bi1 = binv[1, i]
+            bi2 = binv[2, i]
+            gi0 = lgrad[0, i]
+            gi1 = lgrad[1, i]
+            gi2 = lgrad[2, i]
+            gi3 = lgrad[3, i]
+            gi4 = lgrad[4, i]
+            gi5 = lgrad[5, i]
+            ti0 = tx[i]
+            ti1 = txy[i]
+            ti2 = ty[i]
+            fx = 0.0
+            fy = 0.0
+            vmax = 0.0
+            run0 = 0
+            run1 = 0
+            c0 = cstart[leaf]
+            c_end = cstart[leaf + 1]
+            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
+            for c in range(c0, c_end + 1):
+                other = 0
+                if c < c_end:
+                    other = cleaf[c]
+                    if flags[row + c] == 0:
+                        continue
+                    if other * LEAF == run1 and run1 > run0:
+                        run1 = min(n, run1 + LEAF)
+                        continue
+                j0 = max(run0, 0)
+                nj = max(run1 - j0, 0)
+                for jj in range(nj):
+                    j = j0 + jj
+                    dx = x[j] - xi
+                    dy = y[j] - yi
+                    r2 = dx * dx + dy * dy
+                    r = math.sqrt(r2)
+                    sh = hi + h[j]
+                    w = pair_kernel(r, sh, wendland)
+                    inside = (r2 < sh * sh) & (r2 > 0.0)
+                    a_x = w * ((bi0 + binv[0, j]) * dx + (bi1 + binv[1, j]) * dy)
+                    a_y = w * ((bi1 + binv[1, j]) * dx + (bi2 + binv[2, j]) * dy)
+                    a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
+                    nx = a_x / a_n
+                    ny = a_y / a_n
+                    # reconstruction to the midpoint: x_ij - x_i = d, x_ij - x_j = -d
+                    hx = 0.5 * dx
+                    hy = 0.5 * dy
+                    sj = sigma[j]
+                    vxj = vx[j]
+                    vyj = vy[j]
+                    s_floor = 0.5 * min(si, sj)
+                    s_l = max(pair_limit(si + (gi0 * hx + gi1 * hy), si, sj, overshoot), s_floor)
+                    s_r = max(pair_limit(sj - (lgrad[0, j] * hx + lgrad[1, j] * hy), sj, si, overshoot), s_floor)
+                    vx_l = pair_limit(vxi + (gi2 * hx + gi3 * hy), vxi, vxj, overshoot)
+                    vy_l = pair_limit(vyi + (gi4 * hx + gi5 * hy), vyi, vyj, overshoot)
+                    vx_r = pair_limit(vxj - (lgrad[2, j] * hx + lgrad[3, j] * hy), vxj, vxi, overshoot)
+                    vy_r = pair_limit(vyj - (lgrad[4, j] * hx + lgrad[5, j] * hy), vyj, vyi, overshoot)
+                    u_l = vx_l * nx + vy_l * ny
+                    u_r = vx_r * nx + vy_r * ny
+                    c2 = 0.5 * (c2i + cs[j] * cs[j])
+                    c_f = math.sqrt(c2)
+                    if exact is None:
+                        s_star = hllc_star(s_l, u_l, s_r, u_r, c_f)
+                    else:
+                        s_star = isothermal_star(s_l, u_l, s_r, u_r, c_f)[0] if inside else 0.0
+                    p_star = c2 * s_star
+                    fx -= p_star * a_x
+                    fy -= p_star * a_y
+                    if want_shear:
+                        t0 = 0.5 * (ti0 + tx[j])
+                        t1 = 0.5 * (ti1 + txy[j])
+                        t2 = 0.5 * (ti2 + ty[j])
+                        fx += t0 * a_x + t1 * a_y
+                        fy += t1 * a_x + t2 * a_y
+                    approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
+                    vmax = max(vmax, c_f + max(approach, 0.0) if inside else 0.0)
+                run0 = other * LEAF
+                run1 = min(n, run0 + LEAF) if c < c_end else run0
+            ax[i] = fx / m[i]
+            ay[i] = fy / m[i]
+            vsig[i] = vmax
+    return ax, ay, vsig
