@@ -2,6 +2,7 @@
 ring's conclusions?
 
     python benchmarks/ring_schemes.py [N ...]     (default 10000 20000 40000)
+    python benchmarks/ring_schemes.py --schemes mfm[,quiet] [N ...]   (those schemes: nu only, and nu = 0)
 
 For each N and scheme (paper, quiet): the ring with physical nu only, with nu + bulk + XSPH, and
 with nu = 0 and no paper term (so quiet leaves only its reconstructed-jump viscosity), each to
@@ -19,11 +20,11 @@ from sphcore import ringtest
 CASES = [("nu", "paper"), ("nu", "quiet"), ("nu_bulk_xsph", "paper"), ("nu_bulk_xsph", "quiet"), ("none", "quiet")]
 
 
-def main(sizes):
+def main(sizes, cases=CASES):
     rows = []
     print("| N | variant | scheme | nu_eff / nu0 | L1 at 0 / 3e5 / 6e5 s | wall [s] |\n|---|---|---|---|---|---|")
     for n in sizes:
-        for variant, scheme in CASES:
+        for variant, scheme in cases:
             t0 = time.perf_counter()
             res = ringtest.run_ring(variant, n_particles=n, scheme=scheme)
             row = {"n": n, "variant": variant, "scheme": scheme, "nu_eff": ringtest.effective_nu_from_spreading(res),
@@ -40,4 +41,10 @@ def main(sizes):
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [10000, 20000, 40000])
+    args = sys.argv[1:]
+    cases = CASES
+    if "--schemes" in args:
+        k = args.index("--schemes")
+        cases = [(variant, scheme) for scheme in args[k + 1].split(",") for variant in ("nu", "none")]
+        del args[k:k + 2]
+    main([int(a) for a in args] or [10000, 20000, 40000], cases)

@@ -89,13 +89,15 @@ DEFAULTS = {
     },
     "mfm": {
         "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
-                                 "the SPH pressure and viscosity terms: exact isothermal Riemann solver at the "
+                                 "the SPH pressure and viscosity terms: an isothermal Riemann solver (mfm.riemann) at the "
                                  "effective faces, Navier-Stokes shear stress with viscosity.nu through the same faces; "
                                  "needs viscosity.bulk, xsph, mg, rav off, shear_form flebbe, sph.gradient standard"),
         "slope_beta": (1.0, float, "beta of the per-particle slope limiter of the reconstruction (>= 1 keeps the face "
                                    "values within the neighbours' range; larger limits more)"),
         "pair_overshoot": (0.5, float, "pairwise limiter: a face value may leave the range of its pair's two values by "
                                        "this fraction of their difference"),
+        "riemann": (("hllc", "exact"), str, "Riemann solver at the faces: isothermal HLLC (vectorised) or the exact "
+                                            "isothermal solver (Newton iteration in ln Sigma*)"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {

@@ -149,7 +149,8 @@ class RunParams:
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
                    edge_in=edge_in, edge_out=edge_out, integrator=integ, output=output, damping=damping,
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",
-                   mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"])
+                   mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"],
+                                 exact=c["mfm"]["riemann"] == "exact")
                    if c["mfm"]["enabled"] else None)
 
 

@@ -149,3 +149,20 @@ def test_scheme_switch():
         validate({"scheme": "mfm", "viscosity": {"rav": True}, **ref})
     with pytest.raises(ConfigError, match="mfm.slope_beta"):
         validate({"scheme": "mfm", "mfm": {"slope_beta": 0.5}, **ref})
+
+
+def test_viscous_flux_is_nu_laplacian():
+    """The stress flux alone (the run with nu minus the run without) for v_x = a (y - 1/2)^2 on
+    the perfect lattice: dv_x/dt = nu lap v_x = 2 a nu (div v = 0), a_y = 0, in the interior."""
+    x, y, m, h = _lattice(n_side=60)
+    n = x.size
+    a, nu = 0.7, 1e-3
+    vx, vy = a * (y - 0.5) ** 2, np.zeros(n)
+    s0 = np.ones(n)
+    ax1, ay1, _, _, _, sig = _mfm(x, y, m, h, s0, vx, vy, np.ones(n), nu=nu)
+    ax0, ay0, _, _, _, _ = _mfm(x, y, m, h, s0, vx, vy, np.ones(n))
+    inner = _inner(x, y, 4.5 * h[0])
+    # m_i dv/dt = V_i div tau with tau = nu Sigma grad v, Sigma = 1: a = nu lap v / (m omega)
+    got = (ax1 - ax0)[inner] * sig[inner] / (2 * a * nu)
+    assert np.max(np.abs(got - 1.0)) < 1e-3
+    assert np.max(np.abs((ay1 - ay0)[inner])) < 1e-10 * 2 * a * nu
