@@ -166,3 +166,20 @@ def test_viscous_flux_is_nu_laplacian():
     got = (ax1 - ax0)[inner] * sig[inner] / (2 * a * nu)
     assert np.max(np.abs(got - 1.0)) < 1e-3
     assert np.max(np.abs((ay1 - ay0)[inner])) < 1e-10 * 2 * a * nu
+
+
+def test_viscous_ring_spreads_with_nu():
+    """The appendix ring (sphcore.ringtest) with `scheme: mfm`, 3,000 particles, 50 neighbours,
+    to 6e5 s (~320 steps, ~8 s): the spreading fitted to the Lynden-Bell & Pringle profile gives
+    nu_eff = 0.805 nu0 (0.806 at 10,000 particles: the deficit does not change with N; the SPH
+    schemes give 0.82-0.92 at 10,000, docs/stability.md), L1 <= 0.095 (bound 0.13); with nu = 0 the faces'
+    Riemann solver alone spreads it by -0.038 nu0 (-0.009 at 10,000). Bounds: nu_eff in 0.70-1.0
+    (the SPH schemes' range with a margin of 0.1 for the particle noise at this N; nu = 0 or
+    2 nu0 fail it) and |nu_eff| < 0.1 without nu (so the scheme adds no shear viscosity of order nu0)."""
+    from sphcore import ringtest
+    res = ringtest.run_ring("nu", n_particles=3000, scheme="mfm")
+    assert res["cfg"]["mfm"]["enabled"] and res["time_s"][-1] >= 6e5
+    assert 0.70 < ringtest.effective_nu_from_spreading(res) < 1.0
+    assert max(res["l1"]) < 0.13
+    none = ringtest.run_ring("none", n_particles=3000, scheme="mfm")
+    assert abs(ringtest.effective_nu_from_spreading(none)) < 0.1
