@@ -28,6 +28,11 @@ every held row evaluated, so they are bitwise the same (tests/test_held_annuli.p
 candidate walks still cover the held particles' leaves, since the neighbour rung floor of the
 individual steps (`Hierarchical._floor`) reads their candidate lists.
 
+With `mfm.enabled` (params.mfm, `scheme: mfm`) steps 3-4 are the meshless finite-mass passes
+instead (`mfm/hydro.mfm_hydro`: matrix gradients with slope limiters, then the face fluxes of
+pressure and shear stress; docs/physics.md "Meshless finite mass"), on the same rows, neighbour
+flags and density; dsigma is -Sigma div v of the matrix gradient, XSPH is 0.
+
 `timer`: None, or a callable timer(name, f, *args, **kwargs) through which every pass is
 called (per-pass timing, `benchmarks/step.py`).
 """
