@@ -242,7 +242,7 @@ def summary_line(r):
     cells = [r["name"], f"{r['n']:,}", str(r["neighbours"]), f"{r['h_over_H']:.2f}", r["scheme"],
              json.dumps(r["variant"]) if r["variant"] else "-"]
     s20 = _snap(r, 20.0)
-    cells.append(f"{r['cpu_s'] / 3600 * (20.0 / r['orbits'] if s20 else 1):.3f}")
+    cells.append(f"{r['cpu_s'] / 3600 * 20.0 / r['orbits']:.3f}" + ("" if s20 else " (scaled)"))
     from sphcore import initial, units
     r_grid, grid = grid_reference()
     for s in r["snapshots"]:          # again from the stored profile, so that every line is judged alike
