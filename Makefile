@@ -17,8 +17,10 @@ venv: $(STAMP)
 
 # The suite in $(CORES) pytest-xdist workers, one test file per worker at a time (a file's
 # module-scoped runs are made once); the numba kernels compile into the shared cache.
+# More pytest options: make test PYTEST_ARGS="--durations=10"
+PYTEST_ARGS ?=
 test: $(STAMP)
-	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python -m pytest -q -n $(CORES) --dist loadfile
+	NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache $(BIN)/python -m pytest -q -n $(CORES) --dist loadfile $(PYTEST_ARGS)
 
 run: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/snakemake --cores $(CORES)
