@@ -130,4 +130,8 @@ def config_to_attr(cfg: dict) -> str:
 
 
 def config_from_attr(text: str) -> dict:
-    return yaml.safe_load(text)
+    """The run's configuration stored in a file's `config` attribute, validated again, so that a
+    file written before a section or field existed gets its default (e.g. `mfm.enabled: false`
+    in a restart file from before the MFM scheme family): the stored values are kept as they are."""
+    from .config import validate
+    return validate(yaml.safe_load(text))

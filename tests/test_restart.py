@@ -313,3 +313,16 @@ def test_collected_planet_positions_are_relative_to_the_star(one_go_free):
     rel = np.hypot(np.array(rec["x"])[:, 0] - np.array(rec["star_x"]), np.array(rec["y"])[:, 0] - np.array(rec["star_y"]))
     assert np.allclose(out["r_planet"].values[:, 0], rel, rtol=0, atol=1e-12)
     assert np.allclose(np.hypot(out["x_planet"], out["y_planet"])[:, 0], rel, rtol=0, atol=1e-12)
+
+
+def test_restart_file_from_before_a_new_section(one_go, half_run, tmp_path):
+    """A restart file whose stored configuration lacks a section added later (here `mfm`, as in
+    files written before the MFM scheme family) takes that section's defaults and continues
+    bitwise as the uninterrupted run."""
+    ds = io.read_verified(half_run)
+    stored = yaml.safe_load(ds.attrs["config"])
+    del stored["mfm"]
+    ds.attrs["config"] = yaml.safe_dump(stored)
+    sim = Simulation.from_dataset(ds, validate(USER), **QUIET)
+    sim.run(T, str(tmp_path))
+    assert_same_state(one_go[0], sim)
