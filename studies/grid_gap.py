@@ -45,6 +45,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))   # the helpers shared with the benchmarks
+import _util  # noqa: E402
 REF = Path(__file__).resolve().parent / "refs" / "grid_gap_reference.csv"
 OUT = ROOT / "results" / "studies"
 A_PLANET = 5.2
@@ -78,12 +80,7 @@ def config(n, neighbours, seed, variant):
         "output": {"t_ref_radius": A_PLANET, "checkpoint_every": 1e9, "record_every": 1e9, "profile_every": 1e9,
                    "progress_every": 1e9, "profile_bins": BINS, "profile_r_min": R_MIN, "profile_r_max": R_MAX},
     }
-    for section, change in variant.items():
-        if isinstance(change, dict):
-            cfg.setdefault(section, {}).update(change)
-        else:
-            cfg[section] = change
-    return validate(cfg)
+    return validate(_util.merge(cfg, variant))
 
 
 def gap_numbers(r, f):
