@@ -103,6 +103,9 @@ DEFAULTS = {
     "gravity": {
         "gas_softening": (0.1, float, "softening of the planet potential felt by gas [Roche radii]"),
         "delta": (0.01, float, "softening delta of the gas force on a free planet (eq. 23) [AU]"),
+        "indirect": (False, bool, "with the star at the origin (fixed-orbit planets only): add to the gas the indirect "
+                                  "term, minus the star's acceleration by the planets and the gas, as grid codes in "
+                                  "the star's frame do; no effect once a planet is free (the star is integrated)"),
     },
     "integrator": {
         "courant": (0.3, float, "Courant factor: dt <= C h / (cs + |v_sig|)"),

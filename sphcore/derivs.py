@@ -40,7 +40,7 @@ import numpy as np
 
 from .physics.buffers import hold_sigma
 from .physics.eos import isothermal
-from .physics.gravity import body_accelerations, gas_accel_from_bodies
+from .physics.gravity import body_accelerations, gas_accel_from_bodies, star_acceleration
 from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
 from .mfm.hydro import mfm_hydro
@@ -227,6 +227,10 @@ def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, i
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
     timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)
+    if params.indirect and not params.star_free:   # the star-centred frame's indirect term
+        a_star = timer("star_acceleration", star_acceleration, bodies, x, y, m)
+        ax -= a_star[0]
+        ay -= a_star[1]
     if full:
         gas.ax, gas.ay, gas.dsigma, gas.xsph_x, gas.xsph_y = ax, ay, dsigma, xs, ys
     else:   # field = where(active, new, field)

@@ -93,6 +93,7 @@ class RunParams:
     damping: Damping | None  # wave-damping zones (disc only)
     equilibrium_start: str   # 'none', 'particle' or 'binned' (disc.equilibrium_start)
     mfm: MfmParams | None = None  # the MFM scheme family (mfm.enabled) in place of the SPH force terms
+    indirect: bool = False   # the indirect term of the star-centred frame (gravity.indirect; fixed planets only)
 
     @property
     def n_planets(self):
@@ -151,7 +152,8 @@ class RunParams:
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",
                    mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"],
                                  exact=c["mfm"]["riemann"] == "exact")
-                   if c["mfm"]["enabled"] else None)
+                   if c["mfm"]["enabled"] else None,
+                   indirect=c["gravity"]["indirect"])
 
 
 def _time_unit(c):

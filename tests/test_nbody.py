@@ -265,3 +265,64 @@ def test_simulation_step_tracks_ias15(tmp_path):
     assert np.all(da < 2e-4), da
     assert np.all(de < 4e-4), de
     assert e_ref[:, 0].max() > 0.03       # the interaction that is being tracked is not trivial
+
+
+def test_indirect_term_is_the_reflex_of_the_star():
+    """In the star's frame a far particle (R = 50 a) falls towards the barycentre with the
+    monopole -(M + m) R / R^3 (to O(m a / R^3), 1e-5 of m / a^2 here) while the frame itself
+    falls towards the planet with m r_p / a^3: its acceleration relative to the star is
+    -(M + m) R / R^3 - m r_p / a^3. With the indirect term (`gravity.star_acceleration`
+    subtracted) the direct forces give that to 1e-3 of m / a^2; without it they miss it by
+    m / a^2."""
+    from sphcore.physics.gravity import gas_accel_from_bodies, star_acceleration
+    from sphcore.state import Bodies
+
+    m_p, a = 1.0e-3, 5.2
+    bodies = Bodies(x=np.array([0.0, a]), y=np.array([0.0, 0.0]), vx=np.zeros(2), vy=np.zeros(2),
+                    m=np.array([1.0, m_p]), ax=np.zeros(2), ay=np.zeros(2), accreted=np.zeros(2))
+    big = 50.0 * a
+    x, y = np.array([0.0, big * math.cos(1.0)]), np.array([big, big * math.sin(1.0)])
+    m = np.full(2, 1.0e-30)
+    r = np.hypot(x, y)
+    want_x = -(1.0 + m_p) * x / r ** 3 - m_p / a ** 2
+    want_y = -(1.0 + m_p) * y / r ** 3
+    for with_indirect in (False, True):
+        ax, ay = np.zeros(2), np.zeros(2)
+        gas_accel_from_bodies(x, y, bodies.x, bodies.y, bodies.m, np.zeros(2), ax, ay)
+        if with_indirect:
+            a_star = star_acceleration(bodies, x, y, m)
+            ax -= a_star[0]
+            ay -= a_star[1]
+        err = np.hypot(ax - want_x, ay - want_y) / (m_p / a ** 2)
+        if with_indirect:
+            assert np.all(err < 1.0e-3), err
+        else:
+            assert np.all(err > 0.99), err
+
+
+def test_indirect_term_in_the_step():
+    """gravity.indirect adds one uniform acceleration, minus the star's (by the planet and the
+    gas), to every gas particle while the planet's orbit is fixed, and nothing once it is free
+    (the star is integrated: the frame is inertial). The paper scheme: its start does not
+    depend on the forces (the equilibrium start of the default would change v with the term)."""
+    from sphcore.config import validate
+    from sphcore.physics.gravity import star_acceleration
+    from sphcore.simulation import Simulation
+
+    def accel(indirect, orbit):
+        cfg = validate({"scheme": "paper", "disc": {"r_in": 2.0, "r_out": 10.0, "n_particles": 300, "seed": 3},
+                        "sph": {"n_neighbours": 20}, "gravity": {"indirect": indirect},
+                        "planets": [{"a": 5.2, "orbit": orbit, "accretion": "none"}]})
+        sim = Simulation.from_config(cfg, log=lambda msg: None)
+        sim.evaluate(sim.gas.vx, sim.gas.vy, sim.gas.sigma)
+        return sim, sim.gas.ax.copy(), sim.gas.ay.copy()
+
+    sim, ax0, ay0 = accel(False, "fixed")
+    _, ax1, ay1 = accel(True, "fixed")
+    a_star = star_acceleration(sim.bodies, sim.gas.x, sim.gas.y, sim.gas.m)
+    assert math.hypot(*a_star) > 1.0e-5   # the planet's pull m / a^2 = 3.5e-5 (code units)
+    np.testing.assert_allclose(ax1 - ax0, -a_star[0], rtol=1e-9, atol=1e-12 * np.abs(ax0).max())
+    np.testing.assert_allclose(ay1 - ay0, -a_star[1], rtol=1e-9, atol=1e-12 * np.abs(ay0).max())
+    _, bx0, by0 = accel(False, "free")
+    _, bx1, by1 = accel(True, "free")
+    assert np.array_equal(bx0, bx1) and np.array_equal(by0, by1)

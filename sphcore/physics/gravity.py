@@ -7,6 +7,8 @@ gas from body k:   a_i = - m_k (r_i - r_k) / (|r_i - r_k|^2 + eps_k^2)^{3/2}
 body p from gas:   a_p = sum_j m_j (r_j - r_p) / (|r_p - r_j|^2 + delta^2)^{3/2}   (eq. 23)
                    over gas outside p's Roche lobe (all gas for the star, delta = 0 there)
 body-body:         Newtonian, unsoftened.
+indirect term:     a_i += -a_star = -(sum_k m_k r_k / |r_k|^3 + sum_j m_j r_j / |r_j|^3)   (star at the
+                   origin, fixed-orbit planets only: the frame of the star is accelerated; unsoftened)
 The gas-on-body sums are reduced over fixed-size blocks in a fixed order, so the result does
 not depend on the number of threads (restarts reproduce uninterrupted runs exactly).
 """
@@ -123,3 +125,14 @@ def body_accelerations(bodies, feels_gas, delta, x, y, m, roche):
         delta2 = np.where(np.arange(bodies.x.size) == 0, 0.0, delta ** 2)
         bacc += body_accel_from_gas(x, y, m, bodies.x, bodies.y, feels_gas, roche, delta2)
     bodies.ax, bodies.ay = bacc[:, 0], bacc[:, 1]
+
+
+def star_acceleration(bodies, x, y, m):
+    """The acceleration of the star (body 0, at the origin) by the planets and all gas, unsoftened:
+    a_star = sum_k m_k r_k / |r_k|^3 + sum_j m_j r_j / |r_j|^3 (the gas sum in fixed blocks, as
+    `body_accel_from_gas`, so it does not depend on the thread count). Returns (ax, ay)."""
+    bacc = body_accel_mutual(bodies.x, bodies.y, bodies.m)
+    nb = bodies.x.size
+    star_only = np.arange(nb) == 0
+    gas = body_accel_from_gas(x, y, m, bodies.x, bodies.y, star_only, np.zeros(nb), np.zeros(nb))
+    return bacc[0, 0] + gas[0, 0], bacc[0, 1] + gas[0, 1]
