@@ -96,6 +96,9 @@ DEFAULTS = {
                                    "values within the neighbours' range; larger limits more)"),
         "pair_overshoot": (0.5, float, "pairwise limiter: a face value may leave the range of its pair's two values by "
                                        "this fraction of their difference"),
+        "faces": (("effective", "central"), str, "face vectors: the effective faces A_ij of Hopkins (2015; linearly "
+                                                 "consistent, not central) or their projection (A_ij . e_ij) e_ij on "
+                                                 "the pair's separation (central: angular momentum conserved pairwise)"),
         "riemann": (("hllc", "exact"), str, "Riemann solver at the faces: isothermal HLLC (vectorised) or the exact "
                                             "isothermal solver (Newton iteration in ln Sigma*)"),
     },

@@ -23,14 +23,14 @@ def _inner(x, y, margin=0.2):
     return (x > margin) & (x < 1 - margin) & (y > margin) & (y < 1 - margin)
 
 
-def _mfm(x, y, m, h, sigma, vx, vy, cs, nu=0.0, exact=None):
+def _mfm(x, y, m, h, sigma, vx, vy, cs, nu=0.0, exact=None, central=None):
     """The two MFM passes on a particle set; returns (ax, ay, vsig, grad, alpha, sph_sigma)."""
     from sphcore.mfm.hydro import stress
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
     omega, binv, grad, alpha, div, n_nb = mfm_gradient(x, y, vx, vy, sigma, h, *nb, 1.0)
     tau = stress(grad, nu, sigma, np.empty((x.size, 3))) if nu > 0 else np.zeros((1, 3))
     ax, ay, vsig = mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, *nb, 0.5, nu > 0,
-                             exact=exact)
+                             exact=exact, central=central)
     return ax, ay, vsig, grad, alpha, passes.leaf_density(x, y, m, h, *nb)
 
 
@@ -113,6 +113,32 @@ def test_pressure_gradient_and_momentum_to_round_off():
         ax, ay, _, _, _, _ = _mfm(x, y, m, h, sigma, vx, vy, cs, nu=1e-3, exact=exact)
         scale = np.sum(m * np.hypot(ax, ay))
         assert abs(np.sum(m * ax)) < 1e-14 * scale and abs(np.sum(m * ay)) < 1e-14 * scale
+
+
+def test_central_faces_conserve_angular_momentum():
+    """`mfm.faces: central`: on a disordered lattice with a random state (no shear stress) the
+    torque of the pressure fluxes, sum m (x a_y - y a_x), is round-off (< 1e-14 of sum m |r x a|)
+    with central faces (measured 3.6e-17), and far from it with the effective faces (measured
+    1.5e-4; asserted 1e-5 to 1e-2); the pressure gradient of a linear Sigma is still found to 2 %, in the median
+    (measured 0.4 %: the projection costs the faces their exactness, not the estimate's mean)."""
+    x, y, m, h = _lattice(n_side=30, jitter=0.2, seed=3)
+    rng = np.random.default_rng(7)
+    sigma = 1.0 + 0.3 * rng.random(x.size)
+    vx, vy = 0.4 * y + 0.2 * rng.standard_normal(x.size), 0.2 * rng.standard_normal(x.size)
+    cs = 1.0 + 0.2 * x
+    torque = {}
+    for central in (None, True):
+        ax, ay, _, _, _, _ = _mfm(x, y, m, h, sigma, vx, vy, cs, central=central)
+        torque[central] = abs(np.sum(m * (x * ay - y * ax))) / np.sum(m * np.abs(x * ay - y * ax))
+        assert abs(np.sum(m * ax)) < 1e-14 * np.sum(m * np.hypot(ax, ay))
+    assert torque[True] < 1e-14, torque
+    assert 1e-5 < torque[None] < 1e-2, torque
+    x, y, m, h = _lattice(n_side=40)
+    n = x.size
+    z, one = np.zeros(n), np.ones(n)
+    ax, ay, _, _, _, sig_sph = _mfm(x, y, m, h, 1.0 + 0.5 * x, z, z, one, central=True)
+    inner = _inner(x, y, 4.5 * h[0])
+    assert abs(np.median(-ax[inner] * sig_sph[inner] / 0.5) - 1.0) < 0.02
 
 
 def test_riemann_solvers():

@@ -13,6 +13,7 @@ class MfmParams:
     slope_beta: float        # beta of the per-particle slope limiter (`passes.slope_limit`)
     pair_overshoot: float    # overshoot of the pairwise limiter (`passes.pair_limit`)
     exact: bool = False      # the exact isothermal Riemann solver (else HLLC)
+    central: bool = False    # faces projected on the pair separation (mfm.faces: central)
 
 
 @njit(parallel=True, cache=True)
@@ -57,5 +58,6 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
     ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, *nb,
                             mp.pair_overshoot, want_shear, force_rows,
                             out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
-                            wendland=wendland, exact=True if mp.exact else None)
+                            wendland=wendland, exact=True if mp.exact else None,
+                            central=True if mp.central else None)
     return div, n_nb, tau, grad[2:], vsig

@@ -212,7 +212,7 @@ def pair_limit(q_face, qi, qj, overshoot):
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cleaf, flags, overshoot,
-              want_shear, active=None, out=None, wendland=None, exact=None):
+              want_shear, active=None, out=None, wendland=None, exact=None, central=None):
     """Hydrodynamic acceleration of the MFM faces and the signal velocity.
 
     For every pair with W_ij > 0 (module docstring for A_ij): the face at the midpoint
@@ -236,7 +236,14 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
     r_ij / r_ij) of Hopkins 2015 (sect. 2.9). out = (ax, ay, vsig, lgrad): arrays of n and a
     (6, n) scratch (the limited gradients alpha^q grad q); with `active` (uint8) only its rows
     are written (vsig 0 elsewhere). Branch-free pair loop with HLLC (pairs outside the support
-    and i itself have A_ij = 0 and add nothing), so it vectorises as the SPH passes do."""
+    and i itself have A_ij = 0 and add nothing), so it vectorises as the SPH passes do.
+
+    central=True (compile-time; `mfm.faces: central`): every face vector is replaced by its
+    projection on the pair's separation, A_ij -> (A_ij . e_ij) e_ij, e_ij = (x_j - x_i)/r_ij,
+    antisymmetric as A_ij is: each pair's pressure flux is then central and conserves angular
+    momentum as well as linear momentum (the viscous flux tau_ij . A_ij is not central, as
+    Flebbe's stress is not), at the price of the faces' linear consistency (the reconstruction
+    keeps its matrix gradients)."""
     n = x.size
     n_leaf = cstart.size - 1
     if out is None:
@@ -310,6 +317,10 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
                     inside = (r2 < sh * sh) & (r2 > 0.0)
                     a_x = w * ((bi0 + binv[0, j]) * dx + (bi1 + binv[1, j]) * dy)
                     a_y = w * ((bi1 + binv[1, j]) * dx + (bi2 + binv[2, j]) * dy)
+                    if central is not None:   # (A . e) e = (A . d) d / r^2
+                        proj = (a_x * dx + a_y * dy) / max(r2, 1e-300)
+                        a_x = proj * dx
+                        a_y = proj * dy
                     a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
                     nx = a_x / a_n
                     ny = a_y / a_n
