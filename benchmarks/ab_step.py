@@ -2,6 +2,7 @@
 
     NUMBA_NUM_THREADS=1 python benchmarks/ab_step.py TREE_A TREE_B [TREE_A ...] [--n 100000]
                                                      [--steps 30] [--individual] [--passes]
+                                                     [--variant '{"scheme": "mfm"}']
 
 Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../base HEAD~1`);
 its `sphcore/` is copied to a temporary package `sphcore_<k>` and imported side by side (numba
@@ -10,7 +11,8 @@ params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --
 steps, the trees taking turns step by step so that they see the same machine load. Naming a
 tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
 of each, its ratio to the first, and whether its particle state is bitwise the first's, and the
-1-minute load average. With --passes also the wall ms per step of every pass that the tree's
+1-minute load average. --variant (JSON) changes the configuration, section by section, as
+the studies' variants do (e.g. the MFM scheme family). With --passes also the wall ms per step of every pass that the tree's
 `derivs.evaluate` calls through its timer (`Simulation.timer`), as a table; what a tree does
 not time falls into "rest of the step".
 """
@@ -37,15 +39,20 @@ def main():
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--individual", action="store_true", help="individual timesteps (one cycle per step)")
     ap.add_argument("--passes", action="store_true", help="also the wall time of every timed pass")
+    ap.add_argument("--variant", default="{}", help="JSON changes to the configuration, section by section")
     a = ap.parse_args()
+    import json
+
     import numpy as np
     import yaml
+    from _util import merge
     for tree in a.trees:
         if not (Path(tree) / "sphcore" / "simulation.py").is_file():
             ap.error(f"{tree}: no sphcore/simulation.py there")
     tmp = Path(tempfile.mkdtemp(prefix="ab_step_"))
     sys.path.insert(0, str(tmp))
     cfg = yaml.safe_load(open(Path(a.trees[0]) / "params" / "reference.yaml"))
+    merge(cfg, json.loads(a.variant))
     cfg["disc"]["n_particles"] = a.n
     if a.individual:
         cfg.setdefault("integrator", {}).update(individual=True, max_levels=8)

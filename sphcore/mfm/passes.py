@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM
+from ..sph.leafpass import FM, bits_f64, f64_bits
 from ..sph.neighbours import LEAF
 from .riemann import hllc_star, isothermal_star
 
@@ -109,13 +109,16 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
             gx1 = 0.0
             gy0 = 0.0
             gy1 = 0.0
-            smax = 0.0
-            smin = 0.0
-            uxmax = 0.0
-            uxmin = 0.0
-            uymax = 0.0
-            uymin = 0.0
-            r2max = 0.0
+            # the neighbours' ranges as maxima of non-negative floats, kept as integer bits
+            # (`leafpass.f64_bits`: exact, and the loop vectorises): max(0, q_j - q_i) and
+            # max(0, q_i - q_j) over the kernel's neighbours
+            smax = 0
+            smin = 0
+            uxmax = 0
+            uxmin = 0
+            uymax = 0
+            uymin = 0
+            r2max = 0
             cnt = 0
             run0 = 0
             run1 = 0
@@ -154,13 +157,13 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
                     gx1 += w * dux * dy
                     gy0 += w * duy * dx
                     gy1 += w * duy * dy
-                    smax = max(smax, ds if inside else 0.0)
-                    smin = min(smin, ds if inside else 0.0)
-                    uxmax = max(uxmax, dux if inside else 0.0)
-                    uxmin = min(uxmin, dux if inside else 0.0)
-                    uymax = max(uymax, duy if inside else 0.0)
-                    uymin = min(uymin, duy if inside else 0.0)
-                    r2max = max(r2max, r2 if inside else 0.0)
+                    smax = max(smax, f64_bits(max(ds, 0.0) if inside else 0.0))
+                    smin = max(smin, f64_bits(max(-ds, 0.0) if inside else 0.0))
+                    uxmax = max(uxmax, f64_bits(max(dux, 0.0) if inside else 0.0))
+                    uxmin = max(uxmin, f64_bits(max(-dux, 0.0) if inside else 0.0))
+                    uymax = max(uymax, f64_bits(max(duy, 0.0) if inside else 0.0))
+                    uymin = max(uymin, f64_bits(max(-duy, 0.0) if inside else 0.0))
+                    r2max = max(r2max, f64_bits(r2 if inside else 0.0))
                     cnt += 1 if inside else 0
                 run0 = other * LEAF
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
@@ -190,10 +193,10 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
             grad[3, i] = g3
             grad[4, i] = g4
             grad[5, i] = g5
-            r_face = 0.5 * math.sqrt(r2max)
-            alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), smax, smin, r_face, beta)
-            alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), uxmax, uxmin, r_face, beta)
-            alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), uymax, uymin, r_face, beta)
+            r_face = 0.5 * math.sqrt(bits_f64(r2max))
+            alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), bits_f64(smax), -bits_f64(smin), r_face, beta)
+            alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), bits_f64(uxmax), -bits_f64(uxmin), r_face, beta)
+            alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), bits_f64(uymax), -bits_f64(uymin), r_face, beta)
             div[i] = g2 + g5
             n_nb[i] = cnt - 1
     return omega, binv, grad, alpha, div, n_nb
@@ -289,7 +292,7 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
             ti2 = ty[i]
             fx = 0.0
             fy = 0.0
-            vmax = 0.0
+            vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
             run0 = 0
             run1 = 0
             c0 = cstart[leaf]
@@ -355,10 +358,10 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
                         fx += t0 * a_x + t1 * a_y
                         fy += t1 * a_x + t2 * a_y
                     approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
-                    vmax = max(vmax, c_f + max(approach, 0.0) if inside else 0.0)
+                    vmax = max(vmax, f64_bits(c_f + max(approach, 0.0) if inside else 0.0))
                 run0 = other * LEAF
                 run1 = min(n, run0 + LEAF) if c < c_end else run0
             ax[i] = fx / m[i]
             ay[i] = fy / m[i]
-            vsig[i] = vmax
+            vsig[i] = bits_f64(vmax)
     return ax, ay, vsig

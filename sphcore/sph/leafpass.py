@@ -21,7 +21,9 @@ the same compiled code (restarts reproduce uninterrupted runs exactly).
 import math
 
 import numpy as np
-from numba import config, get_thread_id, njit, prange
+from llvmlite import ir
+from numba import config, get_thread_id, njit, prange, types
+from numba.extending import intrinsic
 
 from ..workspace import Workspace
 from .kernels import SIGMA_2D
@@ -32,6 +34,27 @@ CHUNK = 4                               # leaves per parallel work item
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
 KEEP = 128                              # candidate leaves per leaf kept from the counting walk
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
+
+
+@intrinsic
+def f64_bits(typingctx, x):
+    """The IEEE bits of a float64 as an int64 (a bitcast, no conversion). For x >= 0 (and +inf,
+    NaN with the sign bit clear) the order of the bits is the order of the numbers, so the
+    maximum of non-negative floats can be taken as an integer maximum, `bits_f64(max_k
+    f64_bits(x_k))`, exactly. Why: LLVM vectorises integer max reductions but not float ones
+    (numba 0.68: not even with fastmath), and one float max reduction keeps a whole pair loop
+    scalar (the MFM passes)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def bits_f64(typingctx, k):
+    """The float64 whose IEEE bits are the int64 k (the inverse of `f64_bits`)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
 
 
 @njit(parallel=True, cache=True)
