@@ -11,7 +11,8 @@ params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --
 steps, the trees taking turns step by step so that they see the same machine load. Naming a
 tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
 of each, its ratio to the first, and whether its particle state is bitwise the first's, and the
-1-minute load average. --variant (JSON) changes the configuration, section by section, as
+1-minute load average; a state that is not bitwise the first's gets its largest position and
+velocity difference (over the rms). --variant (JSON) changes the configuration, section by section, as
 the studies' variants do (e.g. the MFM scheme family). With --passes also the wall ms per step of every pass that the tree's
 `derivs.evaluate` calls through its timer (`Simulation.timer`), as a table; what a tree does
 not time falls into "rest of the step".
@@ -89,8 +90,15 @@ def main():
     for k, tree in enumerate(a.trees):
         fields = particle_fields(sims[k])
         same = set(fields) == set(ref) and all(np.array_equal(fields[q], ref[q]) for q in ref)
+        apart = ""
+        if not same and all(q in fields and fields[q].shape == ref[q].shape for q in ("x", "y", "vx", "vy")):
+            # how far apart: the largest position (velocity) difference over the rms position (velocity)
+            dr = np.hypot(fields["x"] - ref["x"], fields["y"] - ref["y"]).max() / np.sqrt(np.mean(ref["x"] ** 2 + ref["y"] ** 2))
+            dv = np.hypot(fields["vx"] - ref["vx"], fields["vy"] - ref["vy"]).max() / np.sqrt(
+                np.mean(ref["vx"] ** 2 + ref["vy"] ** 2))
+            apart = f" (max |dr| / rms r {dr:.1e}, max |dv| / rms v {dv:.1e})"
         print(f"{tree}: {1e3 * wall[k] / a.steps:.1f} ms/step wall, ratio to the first {wall[k] / wall[0]:.3f}, "
-              f"state bitwise the first's: {same}")
+              f"state bitwise the first's: {same}{apart}")
     print(f"1-minute load average {min(loads):.2f}-{max(loads):.2f}")
     if a.passes:
         names = list(dict.fromkeys(k for acc in passes for k in acc))
