@@ -198,6 +198,9 @@ def run(args):
     done = {s["t_orbits"] for s in snaps}
     todo = [t for t in SNAPSHOTS if t <= args.orbits + 1e-9 and t not in done]
     cpu0, wall0 = (prev["cpu_s"], prev["wall_s"]) if prev else (0.0, 0.0)
+    commit = _util.source_commit()   # the code of this run; a resumed run keeps the earlier one(s) too
+    if prev and prev.get("commit", "unknown") != commit:
+        commit = f"{prev.get('commit', 'unknown')}, then {commit}"
     c0, w0, last = time.process_time(), time.perf_counter(), time.perf_counter()
     steps = 0
     while todo:
@@ -218,7 +221,8 @@ def run(args):
               "scheme": cfg["scheme"], "variant": prev["variant"] if prev else variant, "seed": d["seed"],
               "threads": int(os.environ.get("NUMBA_NUM_THREADS", "0")), "h_over_H": float(h_over_H),
               "orbits": args.orbits, "cpu_s": cpu0 + time.process_time() - c0,
-              "wall_s": wall0 + time.perf_counter() - w0, "load": os.getloadavg()[0], "snapshots": snaps}
+              "wall_s": wall0 + time.perf_counter() - w0, "load": os.getloadavg()[0], "commit": commit,
+              "snapshots": snaps}
     OUT.mkdir(parents=True, exist_ok=True)
     with open(OUT / "grid_gap.jsonl", "a") as fh:       # runs may end together: one line under a lock
         fcntl.flock(fh, fcntl.LOCK_EX)
