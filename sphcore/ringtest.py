@@ -35,10 +35,10 @@ NU0_CGS = 1.0e15
 
 def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, t_end_s: float = 6e5,
                 density: str = "summation", scheme: str = "paper", viscosity: dict | None = None,
-                **ring_overrides) -> dict:
+                mfm: dict | None = None, **ring_overrides) -> dict:
     """Validated parameters of one ring variant (profiles every t_end/2, 30 bins over 0.5-2 R0).
     scheme: the method preset under the variant's viscosity terms (the appendix figures: paper);
-    viscosity: further changes of the viscosity section."""
+    viscosity: further changes of the viscosity section; mfm: of the mfm section."""
     ring = {"n_particles": n_particles, "x_min": 0.5, "x_max": 1.5}
     ring.update(ring_overrides)
     cfg = {
@@ -48,6 +48,8 @@ def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, 
         "output": {"time_unit": "s", "checkpoint_every": t_end_s, "record_every": t_end_s / 4,
                    "profile_every": t_end_s / 2, "profile_bins": 30, "progress_every": 1e9},
     }
+    if mfm:
+        cfg["mfm"] = dict(mfm)
     cfg = validate(cfg)
     r0 = cfg["ring"]["r0"]
     cfg["output"]["profile_r_min"], cfg["output"]["profile_r_max"] = 0.5 * r0, 2.0 * r0

@@ -7,6 +7,7 @@ Command: python studies/ring_schemes.py 10000 20000 40000
 
     python studies/ring_schemes.py [N ...]     (default 10000 20000 40000)
     python studies/ring_schemes.py --schemes mfm[,quiet] [N ...]   (those schemes: nu only, and nu = 0)
+    python studies/ring_schemes.py --schemes mfm-central 10000       (scheme mfm with mfm.faces: central)
 
 For each N and scheme (paper, quiet): the ring with physical nu only, with nu + bulk + XSPH, and
 with nu = 0 and no paper term (so quiet leaves only its reconstructed-jump viscosity), each to
@@ -30,7 +31,8 @@ def main(sizes, cases=CASES):
     for n in sizes:
         for variant, scheme in cases:
             t0 = time.perf_counter()
-            res = ringtest.run_ring(variant, n_particles=n, scheme=scheme)
+            base, _, faces = scheme.partition("-")   # mfm-central: the scheme mfm, its faces central
+            res = ringtest.run_ring(variant, n_particles=n, scheme=base, mfm={"faces": faces} if faces else None)
             row = {"n": n, "variant": variant, "scheme": scheme, "nu_eff": ringtest.effective_nu_from_spreading(res),
                    "l1_0": res["l1"][0], "l1_mid": res["l1"][1], "l1_end": res["l1"][-1],
                    "wall_s": time.perf_counter() - t0}
