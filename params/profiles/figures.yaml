@@ -18,12 +18,21 @@ groups:
     profile_times: [1.0, 10.0, 20.0, 50.0, 100.0]
     map_time: 10.0
     set:
-      disc: {n_particles: 16000}
+      scheme: mfm                               # the setting of least CPU for L1 <= 0.10 against the
+      disc: {n_particles: 56000}                # grid code at 10 and 20 orbits (docs/stability.md,
+      viscosity: {bulk: false, xsph: false}     # "The MFM against the grid"); the SPH terms off
       sph: {n_neighbours: 60}
       integrator: {individual: true}
       output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256,
                map_times: [0, 4, 8, 12, 16, 20, 24, 28, 32, 36, 40, 44, 48, 52, 56, 60, 64, 68, 72,
                            76, 80, 84, 88, 92, 96, 100]}
+  xsph:   # Fig. A.4: the reference model with and without XSPH, on the default (SPH) scheme; maps at 10 orbits
+    until: 10.0
+    set:
+      disc: {n_particles: 16000}
+      sph: {n_neighbours: 60}
+      integrator: {individual: true}
+      output: {checkpoint_every: 10.0, record_every: 0.1, profile_every: 1.0, profile_bins: 50, map_pixels: 256}
   migration_relax:
     until: 100.0
     set:

@@ -31,7 +31,8 @@ H_VALUES = STUDY.h_values
 REF_RUN = STUDY.ref_run
 NU_RUNS = STUDY.nu_runs  # Fig. 3
 H_RUNS = STUDY.h_runs  # Fig. 4
-NOXSPH_RUN = STUDY.noxsph_run  # Fig. A.4
+NOXSPH_RUN = STUDY.noxsph_run  # Fig. A.4, XSPH off
+XSPH_RUN = STUDY.xsph_run  # Fig. A.4, XSPH on (the reference run, or its twin in the profile's xsph group)
 RUNS = STUDY.runs  # run name -> definition (group, set, init_from)
 
 # The animations (animate_<name> in workflow/rules/figures.smk): name -> the runs whose maps
@@ -47,7 +48,7 @@ def alternatives(names):
     return "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True)) or "(?!)"
 
 
-GAP_NAMES = [n for n in runs_of("gap") if not RUNS[n].get("init_from")]
+GAP_NAMES = [n for n in runs_of("gap", "xsph") if not RUNS[n].get("init_from")]
 RING_NAMES = runs_of("ring")
 RELAX_NAMES = [n for n in RUNS if not RUNS[n].get("init_from") and RUNS[n]["group"].endswith("_relax")]
 RELEASE_NAMES = [n for n in RUNS if RUNS[n].get("init_from")]
@@ -89,7 +90,7 @@ FIG_SPECS = {
     "figA1": (["ring_nu"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "all"}),
     "figA2": (["ring_nu_bulk_xsph"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "all"}),
     "figA3": (["ring_bulk"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "initial"}),
-    "figA4": ([REF_RUN, NOXSPH_RUN], {"time": _G["gap"]["map_time"]}),
+    "figA4": ([XSPH_RUN, NOXSPH_RUN], {"time": _G["gap"]["map_time"]}),
     "figA5": (["ring_mg"], {"times": _G["ring"].get("profile_times", [0.0, _G["ring"]["until"]]), "analytic": "initial"}),
 }
 # The figures that the target all builds: the PNGs and the animations (GIFs, animate_<name> in

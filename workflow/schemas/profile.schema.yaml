@@ -25,5 +25,10 @@ properties:
       two_planets_relax: {$ref: "#/definitions/group"}
       two_planets: {$ref: "#/definitions/group"}
       ring: {$ref: "#/definitions/group"}
+      xsph:
+        $ref: "#/definitions/group"
+        description: "optional: Fig. A.4's pair (the reference model with and without XSPH) in its own group,
+          for a profile whose gap group runs a scheme without XSPH (mfm); without it the pair is the
+          reference gap run and its _noxsph twin in the gap group"
     required: [gap, migration_relax, migration, two_planets_relax, two_planets, ring]
 required: [description, threads, groups]

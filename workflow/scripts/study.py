@@ -78,15 +78,22 @@ class Study:
         self.ref_run = gap_run(1, h_ref)
         self.nu_runs = [gap_run(n, h_ref) for n in self.nu_factors]  # Fig. 3
         self.h_runs = [gap_run(1, h) for h in self.h_values]  # Fig. 4
-        self.noxsph_run = f"{self.ref_run}_noxsph"  # Fig. A.4
+        self.noxsph_run = f"{self.ref_run}_noxsph"  # Fig. A.4, XSPH off
         if self.noxsph_run not in self.rundefs:
             raise ValueError(f"params/runs.yaml: run {self.noxsph_run} (Fig. A.4) is missing")
+        # Fig. A.4, XSPH on: the reference gap run, or with an `xsph` group in the profile (its gap
+        # group runs a scheme without XSPH) a twin of it in that group, beside the _noxsph run
+        self.xsph_group = "xsph" if "xsph" in self.groups else "gap"
+        self.xsph_run = self.ref_run if self.xsph_group == "gap" else f"{self.ref_run}_xsph"
         runs = {}  # run name -> definition (group, set, init_from)
         for name in dict.fromkeys([self.ref_run] + self.nu_runs + self.h_runs):
             nu, h = GAP_RE.fullmatch(name).groups()
             runs[name] = {"group": "gap", "set": {"viscosity": {"nu": float(nu) * c["nu0"]},
                                                   "eos": {"h_over_r": float(h)}}}
         runs.update(self.rundefs)
+        if self.xsph_group != "gap":
+            runs[self.noxsph_run] = {**runs[self.noxsph_run], "group": self.xsph_group}
+            runs[self.xsph_run] = {"group": self.xsph_group, "set": copy.deepcopy(runs[self.ref_run]["set"])}
         for name, d in runs.items():
             if d.get("init_from") and d["init_from"] not in runs:
                 raise ValueError(f"params/runs.yaml: runs.{name}.init_from: unknown run {d['init_from']!r}")
@@ -116,12 +123,10 @@ class Study:
         its animation (only those: profile-only runs write no maps)."""
         g = self.groups["gap"]
         times = set(self.frame_times(name))
-        if self.runs[name]["group"] != "gap":
+        if self.runs[name]["group"] not in ("gap", self.xsph_group):
             return sorted(times)
-        if name == self.ref_run:
-            times.add(g["map_time"])  # Fig. 1, Fig. A.4 (XSPH on)
-        if name == self.noxsph_run:
-            times.add(g["map_time"])  # Fig. A.4 (XSPH off)
+        if name in (self.ref_run, self.xsph_run, self.noxsph_run):
+            times.add(g["map_time"])  # Fig. 1; Fig. A.4 (XSPH on, off)
         if name in self.h_runs:
             times.add(g["until"])  # Fig. 4
         return sorted(times)
