@@ -62,9 +62,34 @@ def test_dry_run_every_profile(wf, profile):
     out = res.stdout + res.stderr
     for rule in ["warm_numba", "gap", "ring", "relax", "release", "collect", "summary"] + FIGS + ANIMS:
         assert f"rule {rule}:" in out or f"localrule {rule}:" in out, rule
-    assert out.count("rule gap:") == 6          # reference + 2 nu + 2 H/r + XSPH off (shared reference)
+    groups = yaml.safe_load((REPO / "params" / "profiles" / f"{profile}.yaml").read_text())["groups"]
+    # reference + 2 nu + 2 H/r + XSPH off (shared reference), and Fig. A.4's XSPH-on twin where
+    # the profile gives the pair a group of its own (its gap group runs a scheme without XSPH)
+    assert out.count("rule gap:") == 6 + ("xsph" in groups)
     assert out.count("rule release:") == 3      # two migration branches from one relaxation, two planets
     assert out.count("rule ring:") == 4
+
+
+@pytest.mark.parametrize("profile, pair", [("quick", ["gap_nu1_h0.05", "gap_nu1_h0.05_noxsph"]),
+                                           ("figures", ["gap_nu1_h0.05_noxsph", "gap_nu1_h0.05_xsph"])])
+def test_fig_a4_compares_xsph_on_and_off(wf, profile, pair):
+    """Fig. A.4's two runs: the reference gap run and its XSPH-off twin, or, in the figures
+    profile (gap group on scheme mfm, which has no XSPH), the pair of its xsph group, both on the
+    default SPH scheme and differing in viscosity.xsph only."""
+    res = _smk(wf, "-n", "results/figures/figA4.png", "--config", f"profile={profile}")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    runs = sorted(line.split("run=")[1].strip() for line in out.splitlines() if "wildcards: run=" in line)
+    assert runs == sorted(pair * 2)   # simulate + collect
+    sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+    from study import Study
+    from sphcore.config import validate
+    study = Study({**yaml.safe_load((REPO / "params" / "study.yaml").read_text()), "profile": profile}, root=REPO)
+    study.compose(validate)
+    on, off = (study.run_config(r)["cfg"] for r in (study.xsph_run, study.noxsph_run))
+    assert on["viscosity"]["xsph"] and not off["viscosity"]["xsph"]
+    assert on["scheme"] == off["scheme"] == "quiet"
+    assert {**on["viscosity"], "xsph": None} == {**off["viscosity"], "xsph": None}
 
 
 def test_one_figure_runs_only_its_runs(wf):
