@@ -32,7 +32,9 @@ at 50 and 100 orbits when the run gets there:
 CPU and wall time cover the evolution only (numba compilation is done first on a small disc).
 One JSON line per run is appended to results/studies/grid_gap.jsonl (with the profiles);
 `--summary` prints the Markdown table of every line and draws results/studies/grid_gap_pareto.png
-(L1 at 20 orbits against CPU hours) and grid_gap_profiles.png (f(r) at 10 and 20 orbits).
+(L1 at 20 orbits against CPU hours; runs continued past 20 orbits are left out, runs whose line
+carries a `cpu_note` are drawn hollow) and grid_gap_profiles.png (f(r) at 10 and 20 orbits, of
+the runs PROFILE_RUNS when present).
 `--save DIR` writes a restart file at the end, `--resume FILE` continues such a run to --orbits
 (its CPU time is added to the saved run's).
 """
@@ -56,6 +58,9 @@ SNAPSHOTS = (0.0, 1.0, 10.0, 20.0, 50.0, 100.0)   # orbits
 GRID_COLUMNS = {0.0: "sigma_t0", 1.0: "sigma_1orb", 10.0: "sigma_10orb", 20.0: "sigma_20orb"}
 BINS, R_MIN, R_MAX = 60, 1.0, 10.0
 Q_PLANET = 9.55e-4           # 1 Mjup / 1 Msun
+# the runs drawn in the profile plot when present (every run is in the table): the default, the
+# paper's scheme, the default's best point, and the MFM from 16,000 to 64,000 particles
+PROFILE_RUNS = ("default", "paper", "N32k-nb30", "mfm_central", "mfm32k_central", "mfm56k", "mfm64k")
 DISC = {"r_in": 1.0, "r_out": 10.0, "mass": 0.01, "sigma_slope": 0.75}   # the grid's disc (studies/refs)
 
 
@@ -288,11 +293,17 @@ def summary():
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for r in rows:
         s = _snap(r, 20.0)
-        if s is None:
-            continue
+        if s is None or r["orbits"] > 20.0 + 1e-9:
+            continue   # a run continued past 20 orbits: its CPU covers more than the 20 orbits
         cpu_h = r["cpu_s"] / 3600 * 20.0 / r["orbits"]
-        ax.plot(cpu_h, s["L1"], "o", color="k" if r["scheme"] == "quiet" and not r["variant"] else "C0")
+        color = "k" if r["scheme"] == "quiet" and not r["variant"] else ("C1" if r["scheme"] == "mfm" else "C0")
+        ax.plot(cpu_h, s["L1"], "o", color=color, mfc="none" if r.get("cpu_note") else color)
         ax.annotate(f"{r['name']}", (cpu_h, s["L1"]), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    ax.plot([], [], "ko", label="default scheme")
+    ax.plot([], [], "o", color="C0", label="SPH variants")
+    ax.plot([], [], "o", color="C1", label="MFM")
+    ax.plot([], [], "o", color="C1", mfc="none", label="MFM, CPU of the scalar passes")
+    ax.legend(fontsize=7, loc="lower left")
     ax.axhline(0.10, color="grey", ls="--", lw=0.8)
     ax.axvline(0.25, color="grey", ls=":", lw=0.8)
     ax.set_xscale("log")
@@ -308,7 +319,7 @@ def summary():
         ax.plot(r_grid, grid[t] / grid[0.0], "k-", lw=2, label="FARGO3D 192 x 384")
         for r in rows:
             s = _snap(r, t)
-            if s is None:
+            if s is None or (PROFILE_RUNS and r["name"] not in PROFILE_RUNS):
                 continue
             rc, sig = np.asarray(s["r"]), np.asarray(s["sigma"])
             f = sig / np.interp(rc, r_grid, grid[0.0])     # the grid's Sigma_0, within 0.03 % of the power law
@@ -318,7 +329,8 @@ def summary():
         ax.set_xlabel("r [AU]")
         ax.set_title(f"{t:g} orbits")
     axes[0].set_ylabel(r"$\Sigma / \Sigma_0$")
-    axes[1].legend(fontsize=7)
+    handles, labels = axes[1].get_legend_handles_labels()   # the 20-orbit L1 in the labels, in the emptier panel
+    axes[0].legend(handles, labels, fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(OUT / "grid_gap_profiles.png", dpi=120)
     print(f"\nwrote {OUT / 'grid_gap_pareto.png'} and {OUT / 'grid_gap_profiles.png'}")
