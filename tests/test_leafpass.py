@@ -159,3 +159,30 @@ def test_partial_walk_gives_the_full_walks_lists_for_the_walked_leaves():
     d = np.hypot(x[act, None] - x[None, :], y[act, None] - y[None, :])
     near = np.flatnonzero((d < h[act, None] + h[None, :]).any(axis=0))
     assert leaves[near // LEAF].all()
+
+
+@numba.njit(cache=True)
+def _max_by_bits(values):
+    best = 0
+    for k in range(values.size):
+        best = max(best, leafpass.f64_bits(values[k]))
+    return leafpass.bits_f64(best)
+
+
+def test_maximum_over_ieee_bits_is_the_float_maximum():
+    """`leafpass.f64_bits`: the integer maximum of the bits of non-negative floats is their float
+    maximum, bitwise, over magnitudes from subnormal to inf (seeded); the MFM passes take their
+    neighbour ranges and signal speed this way."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        v = np.abs(rng.standard_normal(257)) * 10.0 ** rng.integers(-310, 300, 257)
+        assert _max_by_bits(v) == v.max()
+    v = np.array([0.0, 5e-324, 1e-300, 2.5, np.inf, 3.0])
+    assert _max_by_bits(v) == np.inf
+    assert _max_by_bits(np.zeros(5)) == 0.0
+    assert _roundtrip(-1.25) == -1.25   # a bitcast both ways
+
+
+@numba.njit(cache=True)
+def _roundtrip(x):
+    return leafpass.bits_f64(leafpass.f64_bits(x))

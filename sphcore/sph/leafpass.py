@@ -43,7 +43,9 @@ def f64_bits(typingctx, x):
     maximum of non-negative floats can be taken as an integer maximum, `bits_f64(max_k
     f64_bits(x_k))`, exactly. Why: LLVM vectorises integer max reductions but not float ones
     (numba 0.68: not even with fastmath), and one float max reduction keeps a whole pair loop
-    scalar (the MFM passes)."""
+    scalar (the MFM passes). A NaN with its sign bit set (the x86 default NaN) orders below
+    every non-negative float and drops out of such a maximum (the passes' sums still carry it
+    to their outputs); -0.0 orders below +0.0."""
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.IntType(64))
     return types.int64(types.float64), codegen
