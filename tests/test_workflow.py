@@ -66,30 +66,29 @@ def test_dry_run_every_profile(wf, profile):
     # reference + 2 nu + 2 H/r + XSPH off (shared reference), and Fig. A.4's XSPH-on twin where
     # the profile gives the pair a group of its own (its gap group runs a scheme without XSPH)
     assert out.count("rule gap:") == 6 + ("xsph" in groups)
+    a4 = "gap_nu1_h0.05_xsph" if "xsph" in groups else "gap_nu1_h0.05"
+    assert (f"input: results/collected/{a4}.nc, results/collected/gap_nu1_h0.05_noxsph.nc"
+            in out.split("rule figA4:")[1]), "Fig. A.4's inputs"
     assert out.count("rule release:") == 3      # two migration branches from one relaxation, two planets
     assert out.count("rule ring:") == 4
 
 
-@pytest.mark.parametrize("profile, pair", [("quick", ["gap_nu1_h0.05", "gap_nu1_h0.05_noxsph"]),
-                                           ("figures", ["gap_nu1_h0.05_noxsph", "gap_nu1_h0.05_xsph"])])
-def test_fig_a4_compares_xsph_on_and_off(wf, profile, pair):
-    """Fig. A.4's two runs: the reference gap run and its XSPH-off twin, or, in the figures
-    profile (gap group on scheme mfm, which has no XSPH), the pair of its xsph group, both on the
-    default SPH scheme and differing in viscosity.xsph only."""
-    res = _smk(wf, "-n", "results/figures/figA4.png", "--config", f"profile={profile}")
-    out = res.stdout + res.stderr
-    assert res.returncode == 0, out
-    runs = sorted(line.split("run=")[1].strip() for line in out.splitlines() if "wildcards: run=" in line)
-    assert runs == sorted(pair * 2)   # simulate + collect
+def test_fig_a4_compares_xsph_on_and_off():
+    """Fig. A.4's two runs differ in viscosity.xsph only, on the default SPH scheme, in every
+    profile: the reference gap run and its XSPH-off twin, or, in the figures profile (gap group
+    on scheme mfm, which has no XSPH), the pair of its xsph group (the DAG's A.4 inputs are
+    checked in the dry run above)."""
     sys.path.insert(0, str(REPO / "workflow" / "scripts"))
     from study import Study
     from sphcore.config import validate
-    study = Study({**yaml.safe_load((REPO / "params" / "study.yaml").read_text()), "profile": profile}, root=REPO)
-    study.compose(validate)
-    on, off = (study.run_config(r)["cfg"] for r in (study.xsph_run, study.noxsph_run))
-    assert on["viscosity"]["xsph"] and not off["viscosity"]["xsph"]
-    assert on["scheme"] == off["scheme"] == "quiet"
-    assert {**on["viscosity"], "xsph": None} == {**off["viscosity"], "xsph": None}
+    for profile in PROFILES:
+        study = Study({**yaml.safe_load((REPO / "params" / "study.yaml").read_text()), "profile": profile}, root=REPO)
+        study.compose(validate)
+        on, off = (study.run_config(r)["cfg"] for r in (study.xsph_run, study.noxsph_run))
+        assert on["viscosity"]["xsph"] and not off["viscosity"]["xsph"], profile
+        assert on["scheme"] == off["scheme"] == "quiet", profile
+        assert {**on["viscosity"], "xsph": None} == {**off["viscosity"], "xsph": None}, profile
+        assert (study.xsph_run == study.ref_run) == (profile != "figures"), profile
 
 
 def test_one_figure_runs_only_its_runs(wf):
