@@ -10,7 +10,7 @@
 # output.map_times of the gap and two-planet groups: the frames of the animations (rules animate_*,
 # workflow/rules/figures.smk), taken by the animated runs only (gap_nu1_h0.05, two_planets_relax,
 # two_planets_free); the other runs write only the maps their figures need (Figs. 1, 4, A.4).
-description: "figures: paper set-ups and times, 10000-16000 disc particles, individual steps (one night on 2 cores)"
+description: "figures: paper set-ups and times; gap runs on scheme mfm at 56000 particles, the others 10000-16000; individual steps (one night on 2 cores)"
 threads: 1
 groups:
   gap:
