@@ -4,7 +4,10 @@
 # take 15 min). Discs as in the paper: reference 1-10 AU, migration 1-13 AU with 3.33e-3 Msun,
 # two planets 2-20 AU. Deviations: 10,000-16,000 disc particles (h/H at 5.2 AU 1.1-2.0) instead of
 # 3e5, 60 neighbours, 200 steps per orbit of a free planet, individual timesteps in the disc runs
-# (2.4x less CPU than global steps on the 1-10 AU disc: docs/performance.md).
+# (2.4x less CPU than global steps on the 1-10 AU disc: docs/performance.md). The gap runs use the
+# meshless finite-mass scheme at 56,000 particles (h/H 0.61), the least CPU that brings the reference
+# gap within L1 0.10 of a grid code (docs/stability.md); Fig. A.4's XSPH pair (group xsph) stays on
+# the default SPH scheme, since the MFM has no XSPH.
 # Profile bins are at least the initial particle spacing (mass-binned profiles of the
 # ring lattice alias otherwise).
 # output.map_times of the gap and two-planet groups: the frames of the animations (rules animate_*,
