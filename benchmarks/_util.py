@@ -27,19 +27,6 @@ STUDIES = ROOT / "results" / "studies"    # the studies' outputs
 PY = sys.executable
 
 
-def source_commit() -> str:
-    """The short commit of the checkout that holds these scripts, with '+' if its tracked files
-    differ from it ('unknown' outside git): recorded with a result so that a number can be traced
-    to the code that made it."""
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "sphcore"], cwd=ROOT).returncode != 0
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("+" if dirty else "")
-
-
 def merge(cfg, change):
     """cfg with a variant's changes (in place): a dict value updates that section, any other
     value replaces the field."""

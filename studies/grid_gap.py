@@ -179,6 +179,7 @@ def _warm(neighbours, variant):
 def run(args):
     import numpy as np
     from sphcore.initial import initial_h
+    from sphcore.io import project_version
     from sphcore.simulation import Simulation
     variant = json.loads(args.variant)
     r_grid, grid = grid_reference()
@@ -203,7 +204,7 @@ def run(args):
     done = {s["t_orbits"] for s in snaps}
     todo = [t for t in SNAPSHOTS if t <= args.orbits + 1e-9 and t not in done]
     cpu0, wall0 = (prev["cpu_s"], prev["wall_s"]) if prev else (0.0, 0.0)
-    commit = _util.source_commit()   # the code of this run; a resumed run keeps the earlier one(s) too
+    commit = project_version()   # the code of this run; a resumed run keeps the earlier one(s) too
     if prev and prev.get("commit", "unknown") != commit:
         commit = f"{prev.get('commit', 'unknown')}, then {commit}"
     c0, w0, last = time.process_time(), time.perf_counter(), time.perf_counter()
