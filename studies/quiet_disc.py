@@ -7,7 +7,7 @@ Command: python studies/quiet_disc.py --setup disc --n 36000 --orbits 50 --name 
 
     python studies/quiet_disc.py --setup annulus|disc|jupiter --n N --orbits T --name NAME \
         [--variant '{"viscosity": {...}, "sph": {...}, "disc": {...}}'] [--every 0.5] [--out FILE]
-    python studies/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] ...   (the decision table)
+    python studies/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] [--runs A,B] [--plot F.png] ...   (the decision table)
 
 Set-ups (H/r = 0.05, 100 M4 neighbours unless the variant changes them; one "orbit" = the
 Kepler period at 5.2 AU):
@@ -226,11 +226,19 @@ def summary(path, rest):
     ap.add_argument("--nu-avg", default="5,20")
     ap.add_argument("--band", default="max")
     ap.add_argument("--mass-at", default="20,50")
+    ap.add_argument("--runs", default="", help="only these runs (comma-separated names), in this order")
+    ap.add_argument("--plot", default="", help="also draw rms v_r/c_s and nu_eff against time of the runs into this file")
     args = ap.parse_args(rest)
     runs = OrderedDict()
     for line in open(path):
         row = json.loads(line)
         runs.setdefault((row.get("setup", "?"), row["name"], row["n0"]), []).append(row)
+    if args.runs:
+        names = args.runs.split(",")
+        missing = sorted(set(names) - {k[1] for k in runs})
+        if missing:
+            raise SystemExit(f"--runs: no run named {', '.join(missing)} in {path}")
+        runs = OrderedDict(sorted(((k, v) for k, v in runs.items() if k[1] in names), key=lambda kv: names.index(kv[0][1])))
     orbits = [float(o) for o in args.orbits.split(",")]
     a0, a1 = (float(v) for v in args.avg.split(","))
     n0, n1 = (float(v) for v in args.nu_avg.split(","))
@@ -276,6 +284,29 @@ def summary(path, rest):
                           for o in args.mass_at.split(","))
         print(f"| {setup} | {name} | {n} | {hh:.2f} | {hhe:.2f} | " + " | ".join(cells) +
               f" | {aR} | {nus} | {masses} | {last['mass']:.3f} @ {last['orbit']:g} | {cpu:.1f} | {st} |")
+    if args.plot:
+        plot_runs(runs, args.plot, (n0, n1))
+
+
+def plot_runs(runs, out, nu_window):
+    """rms v_r/c_s (largest band in 3-8 AU) and nu_eff / nu0 (mean over the radii, with its torque
+    part dashed) against time, one colour per run; the nu_eff averaging window shaded."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax_rms, ax_nu) = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    for (setup, name, n), rows in runs.items():
+        rows = [r for r in rows if r["status"] == "ok"]
+        t = [r["orbit"] for r in rows]
+        line, = ax_rms.plot(t, [r["rms_max"] for r in rows], label=f"{name} (N = {n})")
+        ax_nu.plot(t, [np.mean(r["nu_eff"]) for r in rows], color=line.get_color())
+        ax_nu.plot(t, [np.mean(r["nu_torque"]) for r in rows], color=line.get_color(), ls="--", lw=0.8)
+    ax_rms.set(xlabel="t [orbits at 5.2 AU]", ylabel="rms $v_r/c_s$ (largest 1 AU band, 3-8 AU)")
+    ax_nu.set(xlabel="t [orbits at 5.2 AU]", ylabel=r"$\nu_{\rm eff}/\nu_0$ (4-7 AU; dashed: torque part)")
+    ax_nu.axvspan(*nu_window, color="0.9", zorder=0)
+    ax_rms.legend(fontsize=7)
+    fig.savefig(out, dpi=120)
+    print(f"plot: {out}")
 
 
 if __name__ == "__main__":
