@@ -47,6 +47,7 @@ def main():
     from numba import config, get_thread_id, njit, prange
 
     from sphcore.config import validate
+    from sphcore.integrators.timestep import _position
     from sphcore.simulation import Simulation
     from sphcore.sph.kernels import SIGMA_2D
     from sphcore.sph.leafpass import FM, leaf_candidates, leaf_neighbours
@@ -56,20 +57,11 @@ def main():
     @njit(cache=False)
     def reverse_entries(cstart, cleaf):
         """rev[c] for the entry c = (L, K) of L's list: the entry of L in K's list (-1: none)."""
-        rev = np.full(cstart[-1], -1, np.int64)
+        rev = np.empty(cstart[-1], np.int64)
         for leaf in range(cstart.size - 1):
             for c in range(cstart[leaf], cstart[leaf + 1]):
                 other = cleaf[c]
-                lo = cstart[other]
-                hi = cstart[other + 1]
-                while lo < hi:
-                    mid = (lo + hi) // 2
-                    if cleaf[mid] < leaf:
-                        lo = mid + 1
-                    else:
-                        hi = mid
-                if lo < cstart[other + 1] and cleaf[lo] == leaf:
-                    rev[c] = lo
+                rev[c] = _position(cleaf, cstart[other], cstart[other + 1], leaf)
         return rev
 
     def density_once_pass(mode):
