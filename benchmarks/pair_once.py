@@ -47,7 +47,7 @@ def main():
     from numba import config, get_thread_id, njit, prange
 
     from sphcore.config import validate
-    from sphcore.integrators.timestep import _position
+    from sphcore.integrators.timestep import candidate_position
     from sphcore.simulation import Simulation
     from sphcore.sph.kernels import SIGMA_2D
     from sphcore.sph.leafpass import FM, leaf_candidates, leaf_neighbours
@@ -61,7 +61,7 @@ def main():
         for leaf in range(cstart.size - 1):
             for c in range(cstart[leaf], cstart[leaf + 1]):
                 other = cleaf[c]
-                rev[c] = _position(cleaf, cstart[other], cstart[other + 1], leaf)
+                rev[c] = candidate_position(cleaf, cstart[other], cstart[other + 1], leaf)
         return rev
 
     def density_once_pass(mode):

@@ -131,7 +131,7 @@ def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag, out=None, lmax=Non
 
 
 @njit(inline="always", cache=True)
-def _position(cleaf, c0, c1, leaf):
+def candidate_position(cleaf, c0, c1, leaf):
     """The index c in [c0, c1) with cleaf[c] == leaf (a leaf's candidates are ascending), or -1."""
     lo = c0
     hi = c1
@@ -226,7 +226,7 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
             leaf = cleaf[c]
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
-            k = _position(cleaf, c0, c0 + n_c, other) - c0
+            k = candidate_position(cleaf, c0, c0 + n_c, other) - c0
             if k < 0:
                 continue
             for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
