@@ -120,7 +120,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
                          ws.array("need", n, dtype=np.uint8))
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
-        nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)
+        nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
         sig_new = timer("leaf_density", leaf_density, x, y, m, h, *nb, need,
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland)
         if full:

@@ -11,7 +11,7 @@ import pytest
 
 from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
 from sphcore.sph import leafpass, passes, reference
-from sphcore.sph.neighbours import LEAF, hilbert_order, morton_order, neighbour_list
+from sphcore.sph.neighbours import HALF, LEAF, hilbert_order, morton_order, neighbour_list
 
 
 def _particles(n=3000, seed=3):
@@ -106,13 +106,9 @@ def test_reused_candidates_give_bitwise_the_same_sums():
         assert np.array_equal(u, v)
 
 
-def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
-    """Every pair inside the support (r_ij < h_i + h_j) lies in a candidate leaf flagged for i,
-    and flags built for some rows only equal the full ones there (0 elsewhere)."""
-    x, y, vx, vy, m, h = _particles(n=3000, seed=11)
-    cand = leafpass.leaf_candidates(x, y, h)
-    cstart, cleaf, flags = leafpass.leaf_neighbours(x, y, h, cand)
-    n = x.size
+def _reached(flags, cstart, cleaf, n):
+    """(n, n) bool: the pairs (i, j) that the flags give row i (bit s of a candidate leaf's
+    flag: its half s, `leafpass.leaf_masks`)."""
     reached = np.zeros((n, n), dtype=bool)
     for i in range(n):
         leaf = i // LEAF
@@ -120,14 +116,33 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
         row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
         for k in np.flatnonzero(flags[row:row + n_c]):
             other = cleaf[cstart[leaf] + k]
-            reached[i, other * LEAF:(other + 1) * LEAF] = True
+            for half in range(2):
+                if flags[row + k] & (1 << half):
+                    reached[i, other * LEAF + half * HALF:other * LEAF + (half + 1) * HALF] = True
+    return reached
+
+
+def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
+    """Every pair inside the support (r_ij < h_i + h_j) lies in a candidate half leaf flagged for
+    i, in the half-leaf flags and in the whole-leaf ones, and flags built for some rows only equal
+    the full ones there (0 elsewhere)."""
+    x, y, vx, vy, m, h = _particles(n=3000, seed=11)
+    cand = leafpass.leaf_candidates(x, y, h)
+    cstart, cleaf, flags = leafpass.leaf_neighbours(x, y, h, cand)
+    n = x.size
+    reached = _reached(flags, cstart, cleaf, n)
+    whole = _reached(leafpass.leaf_neighbours(x, y, h, cand, halves=False)[2].copy(), cstart, cleaf, n)
     inside = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :]) < h[:, None] + h[None, :]
     assert inside.sum() > 10 * n                 # not a vacuous test: ~23 neighbours each
     assert not (inside & ~reached).any()
-    # the flags select: fewer pairs than all candidate leaves of the particle's leaf hold
+    assert not (inside & ~whole).any()
+    assert not (reached & ~whole).any()          # a half's box lies inside its leaf's
+    # the flags select: fewer pairs than all candidate leaves of the particle's leaf hold, and
+    # the halves fewer than the whole leaves
     candidates = sum(np.minimum(n, (cleaf[cstart[i // LEAF]:cstart[i // LEAF + 1]] + 1) * LEAF).sum()
                      - (cleaf[cstart[i // LEAF]:cstart[i // LEAF + 1]] * LEAF).sum() for i in range(n))
-    assert reached.sum() < 0.6 * candidates      # measured 0.45 on this set (seed 11)
+    assert whole.sum() < 0.6 * candidates        # measured 0.45 on this set (seed 11)
+    assert reached.sum() < 0.8 * whole.sum()     # measured 0.65 on this set
     active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
     part = leafpass.leaf_neighbours(x, y, h, cand, active)[2]
     for i in range(n):

@@ -31,7 +31,7 @@ from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
 from ..sph.leafpass import FM, bits_f64, f64_bits
-from ..sph.neighbours import LEAF
+from ..sph.neighbours import HALF, LEAF
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
@@ -122,6 +122,8 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
             cnt = 0
             run0 = 0
             run1 = 0
+            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
+            s1 = 0
             c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
             row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
@@ -129,10 +131,13 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if flags[row + c] == 0:
+                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
+                    if f == 0:
                         continue
-                    if other * LEAF == run1 and run1 > run0:
-                        run1 = min(n, run1 + LEAF)
+                    s0 = other * LEAF + (0 if f & 1 else HALF)
+                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    if s0 == run1 and run1 > run0:
+                        run1 = s1
                         continue
                 j0 = max(run0, 0)
                 nj = max(run1 - j0, 0)
@@ -165,8 +170,8 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
                     uymin = max(uymin, f64_bits(max(-duy, 0.0) if inside else 0.0))
                     r2max = max(r2max, f64_bits(r2 if inside else 0.0))
                     cnt += 1 if inside else 0
-                run0 = other * LEAF
-                run1 = min(n, run0 + LEAF) if c < c_end else run0
+                run0 = s0
+                run1 = s1 if c < c_end else run0
             det = sxx * syy - sxy * sxy
             tr = sxx + syy
             if det > 0.25e-3 * tr * tr:
@@ -295,6 +300,8 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
             vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
             run0 = 0
             run1 = 0
+            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
+            s1 = 0
             c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
             row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
@@ -302,10 +309,13 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if flags[row + c] == 0:
+                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
+                    if f == 0:
                         continue
-                    if other * LEAF == run1 and run1 > run0:
-                        run1 = min(n, run1 + LEAF)
+                    s0 = other * LEAF + (0 if f & 1 else HALF)
+                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    if s0 == run1 and run1 > run0:
+                        run1 = s1
                         continue
                 j0 = max(run0, 0)
                 nj = max(run1 - j0, 0)
@@ -359,8 +369,8 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
                         fy += t1 * a_x + t2 * a_y
                     approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
                     vmax = max(vmax, f64_bits(c_f + max(approach, 0.0) if inside else 0.0))
-                run0 = other * LEAF
-                run1 = min(n, run0 + LEAF) if c < c_end else run0
+                run0 = s0
+                run1 = s1 if c < c_end else run0
             ax[i] = fx / m[i]
             ay[i] = fy / m[i]
             vsig[i] = bits_f64(vmax)

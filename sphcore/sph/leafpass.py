@@ -5,10 +5,13 @@ particles of them, a particle's sums visit. No neighbour list is built:
     into tree leaves of LEAF consecutive particles (`build_tree`); one tree walk per leaf gives the leaves
     that can hold a neighbour of any of its particles (box distance < hmax_L + hmax_K),
     `leaf_candidates`;
-  - each particle is tested once against each candidate leaf K of its leaf (box distance
-    < h_i + hmax_K) by `leaf_masks`, which keeps the answers as one byte per particle and
-    candidate leaf; the passes that use the same h share them (`leaf_neighbours`), so the
-    gradient and force passes test nothing (7 % of a reference-disc step, bitwise the same sums);
+  - each particle is tested once against each candidate leaf K of its leaf by `leaf_masks`,
+    which keeps the answers as one byte per particle and candidate leaf: against each half of K
+    (HALF particles, box distance < h_i + hmax of the half; bit s for half s), or against K
+    whole (both bits); the passes that use the same h share them (`leaf_neighbours`), so the
+    gradient and force passes test nothing. The halves cut the pairs of those two passes by a
+    fifth (212.8 -> 167.1 per particle on the reference disc) for one more run per particle;
+    the density pass, whose wider vector loop prefers long runs, takes whole leaves;
   - individual timesteps walk only the leaves near active particles (`active_leaves`,
     `walked_leaves`).
 
@@ -27,7 +30,7 @@ from numba.extending import intrinsic
 
 from ..workspace import Workspace
 from .kernels import SIGMA_2D
-from .neighbours import LEAF, MAX_DEPTH, _leaf_candidates, build_tree, tree_size
+from .neighbours import BOTH_HALVES, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, tree_size
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
@@ -213,16 +216,47 @@ def max_candidates(cstart):
 
 
 @njit(parallel=True, cache=True)
-def leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, active=None):
-    """Which candidate leaves each particle reaches: flags[LEAF cstart[L] + (i - LEAF L) n_L + k]
-    = 1 when candidate k of i's leaf L (n_L candidates), leaf K = cleaf[cstart[L] + k], lies within
-    h_i + hmax_K of particle i (box distance, exact boxes and h), else 0. The test is made
-    once per particle and candidate leaf (vectorised over the leaf's candidates, whose boxes are
-    copied together first) and shared by the passes that use the same h (`leaf_neighbours`);
-    rows with active[i] == 0 are 0. Size: LEAF bytes per candidate entry. Written into flags
-    (uint8, LEAF cstart[n_leaf]), with the per-thread box scratch (numba.config.NUMBA_NUM_THREADS,
-    5, >= `max_candidates`): the thread count is read by the caller, at run time (inside
-    compiled and cached code it would be the one of the compilation)."""
+def half_boxes(x, y, h, out):
+    """The boxes of the leaves' halves: out[2 L + s] = (x min, x max, y min, y max, h max) of
+    particles LEAF L + HALF s ... LEAF L + HALF (s + 1) - 1 (out: (2 n_leaf, 5)); an empty half
+    (the last leaf's) gets an empty box (min +inf, max -inf, h 0), which no particle reaches."""
+    n = x.size
+    for b in prange(out.shape[0]):
+        x0 = np.inf
+        x1 = -np.inf
+        y0 = np.inf
+        y1 = -np.inf
+        hm = 0.0
+        for j in range(b * HALF, min(n, (b + 1) * HALF)):
+            x0 = min(x0, x[j])
+            x1 = max(x1, x[j])
+            y0 = min(y0, y[j])
+            y1 = max(y1, y[j])
+            hm = max(hm, h[j])
+        out[b, 0] = x0
+        out[b, 1] = x1
+        out[b, 2] = y0
+        out[b, 3] = y1
+        out[b, 4] = hm
+    return out
+
+
+@njit(parallel=True, cache=True)
+def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=None):
+    """Which candidate leaves, or halves of them, each particle reaches. For particle i of leaf L
+    (n_L candidates) and its candidate k, leaf K = cleaf[cstart[L] + k], the byte
+    flags[LEAF cstart[L] + (i - LEAF L) n_L + k] has bit s (s = 0, 1) set when the particles
+    LEAF K + HALF s ... LEAF K + HALF (s + 1) - 1 may hold a neighbour of i:
+      hbox None: both bits when K's box lies within h_i + hmax_K of i (the tree's leaf boxes
+                 `box`, node p2 + K), else 0;
+      hbox given: bit s when the box of half s (`half_boxes`) lies within h_i + hmax of that half.
+    Box distance with exact boxes and h. The test is made once per particle and candidate
+    (vectorised over the leaf's candidates, whose boxes are copied together first) and shared by
+    the passes that use the same h (`leaf_neighbours`); rows with active[i] == 0 are 0. Size:
+    LEAF bytes per candidate entry. Written into flags (uint8, LEAF cstart[n_leaf]), with the
+    per-thread box scratch (numba.config.NUMBA_NUM_THREADS, 10, >= `max_candidates`): the thread
+    count is read by the caller, at run time (inside compiled and cached code it would be the one
+    of the compilation)."""
     n = x.size
     n_leaf = cstart.size - 1
     if active is not None:
@@ -234,9 +268,15 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, active=None):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
             for k in range(n_c):
-                node = p2 + cleaf[c0 + k]
-                for f in range(5):
-                    cbox[f, k] = box[node, f]
+                if hbox is None:
+                    node = p2 + cleaf[c0 + k]
+                    for f in range(5):
+                        cbox[f, k] = box[node, f]
+                else:
+                    b = 2 * cleaf[c0 + k]
+                    for f in range(5):
+                        cbox[f, k] = hbox[b, f]
+                        cbox[5 + f, k] = hbox[b + 1, f]
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
                 if active is not None and active[i] == 0:
                     continue
@@ -244,25 +284,38 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, active=None):
                 yi = y[i]
                 hi = h[i]
                 row = LEAF * c0 + (i - leaf * LEAF) * n_c
-                for k in range(n_c):
-                    dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
-                    dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
-                    r = hi + cbox[4, k]
-                    flags[row + k] = 1 if dx * dx + dy * dy < r * r else 0
+                if hbox is None:
+                    for k in range(n_c):
+                        dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
+                        dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
+                        r = hi + cbox[4, k]
+                        flags[row + k] = BOTH_HALVES if dx * dx + dy * dy < r * r else 0
+                else:
+                    for k in range(n_c):
+                        dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
+                        dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
+                        r = hi + cbox[4, k]
+                        ex = max(cbox[5, k] - xi, 0.0, xi - cbox[6, k])
+                        ey = max(cbox[7, k] - yi, 0.0, yi - cbox[8, k])
+                        s = hi + cbox[9, k]
+                        flags[row + k] = (1 if dx * dx + dy * dy < r * r else 0) | (2 if ex * ex + ey * ey < s * s else 0)
     return flags
 
 
-def leaf_neighbours(x, y, h, cand, active=None, ws=None):
+def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     """(cstart, cleaf, flags): the arguments of the passes for smoothing lengths h, from the
     candidates `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
-    `reuse_candidates`); active: only those rows (uint8), as in the passes. With a Workspace
-    ws the flags are its buffer (valid until its next `leaf_neighbours`)."""
+    `reuse_candidates`); active: only those rows (uint8), as in the passes. halves: flags per
+    half leaf (`leaf_masks`; fewer pairs in more runs, which pays in the gradient and force
+    passes), else per leaf (the density pass, whose longer vector loop prefers longer runs).
+    With a Workspace ws the flags are its buffer (valid until its next `leaf_neighbours`)."""
     cstart, cleaf, box, p2 = cand
     rows = () if active is None else (active,)
     if ws is None:
         ws = Workspace()
     threads = config.NUMBA_NUM_THREADS
-    width = max(max_candidates(cstart), ws.capacity("flags_box") // (5 * threads))
+    width = max(max_candidates(cstart), ws.capacity("flags_box") // (10 * threads))
     flags = ws.array("flags", LEAF * int(cstart[-1]), dtype=np.uint8)
-    scratch = ws.array("flags_box", threads * 5 * width).reshape(threads, 5, width)
-    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, flags, scratch, *rows)
+    scratch = ws.array("flags_box", threads * 10 * width).reshape(threads, 10, width)
+    hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,))) if halves else None
+    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, *rows)

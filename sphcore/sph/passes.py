@@ -3,8 +3,9 @@
 
 Same equations as `reference.py` (docs/physics.md; the docstrings of `reference.gradient_pass`,
 `reference.force_pass` and `reference.density_sum` state them). Every particle i sums over the
-particles of its flagged candidate leaves, where flagged leaves that follow each other in memory
-form one contiguous run, with a branch-free M4 kernel,
+particles of its flagged candidate leaves (the gradient and force passes: of their flagged
+halves, `leafpass.leaf_masks`), where flagged ones that follow each other in memory form one
+contiguous run, with a branch-free M4 kernel,
     w(q) = 1/4 (2 - q)_+^3 - (1 - q)_+^3,   dw/dq = 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2,
 which is exactly zero for q >= 2: pairs outside the support (and i itself, where r = 0 makes
 grad W = 0) add nothing, so no distance test or list is needed and the loop vectorises (SIMD
@@ -19,7 +20,7 @@ from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
 from .leafpass import FM, TINY
-from .neighbours import LEAF
+from .neighbours import HALF, LEAF
 
 
 @njit(inline="always", cache=True)
@@ -140,7 +141,9 @@ def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendla
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate); into out if given. wendland: None the M4 kernel, True Wendland C4
     (a compile-time choice: `wendland is None` is resolved by the argument's type, so the M4
-    code is the same as without the option)."""
+    code is the same as without the option). A flagged candidate leaf is summed whole, whichever
+    of its halves are flagged: the flags of `leaf_neighbours(..., halves=False)` (whole leaves)
+    give the longest runs, which this pass's wider vector loop prefers."""
     n = x.size
     n_leaf = cstart.size - 1
     sigma = np.empty(n) if out is None else out
@@ -162,7 +165,7 @@ def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendla
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if flags[row + c] == 0:
+                    if flags[row + c] == 0:   # either half flagged: the whole leaf (see the docstring)
                         continue
                     if other * LEAF == run1 and run1 > run0:
                         run1 = min(n, run1 + LEAF)
@@ -257,6 +260,8 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
+            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
+            s1 = 0
             c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
             row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
@@ -264,10 +269,13 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if flags[row + c] == 0:
+                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
+                    if f == 0:
                         continue
-                    if other * LEAF == run1 and run1 > run0:
-                        run1 = min(n, run1 + LEAF)
+                    s0 = other * LEAF + (0 if f & 1 else HALF)
+                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    if s0 == run1 and run1 > run0:
+                        run1 = s1
                         continue
                 j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
                 nj = max(run1 - j0, 0)
@@ -321,8 +329,8 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                         txx += wv * dx * dx
                         txy += wv * dx * dy
                         tyy += wv * dy * dy
-                run0 = other * LEAF
-                run1 = min(n, run0 + LEAF) if c < c_end else run0
+                run0 = s0
+                run1 = s1 if c < c_end else run0
             dsigma[i] = drate
             div[i] = -drate / si
             n_nb[i] = cnt - 1
@@ -450,6 +458,8 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
             # accepted candidate leaves that follow each other in memory form one run [run0, run1)
             run0 = 0
             run1 = 0
+            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
+            s1 = 0
             c0 = cstart[leaf]
             c_end = cstart[leaf + 1]
             row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
@@ -457,10 +467,13 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                 other = 0
                 if c < c_end:
                     other = cleaf[c]
-                    if flags[row + c] == 0:
+                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
+                    if f == 0:
                         continue
-                    if other * LEAF == run1 and run1 > run0:
-                        run1 = min(n, run1 + LEAF)
+                    s0 = other * LEAF + (0 if f & 1 else HALF)
+                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    if s0 == run1 and run1 > run0:
+                        run1 = s1
                         continue
                 j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
                 nj = max(run1 - j0, 0)
@@ -572,8 +585,8 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         ey += cc * (txy * dx + tyy * dy)
                     axi += g * ex
                     ayi += g * ey
-                run0 = other * LEAF
-                run1 = min(n, run0 + LEAF) if c < c_end else run0
+                run0 = s0
+                run1 = s1 if c < c_end else run0
             ax[i] = axi
             ay[i] = ayi
             if gradv is not None:
