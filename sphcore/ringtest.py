@@ -35,16 +35,17 @@ NU0_CGS = 1.0e15
 
 def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, t_end_s: float = 6e5,
                 density: str = "summation", scheme: str = "paper", viscosity: dict | None = None,
-                mfm: dict | None = None, **ring_overrides) -> dict:
+                mfm: dict | None = None, sph: dict | None = None, **ring_overrides) -> dict:
     """Validated parameters of one ring variant (profiles every t_end/2, 30 bins over 0.5-2 R0).
     scheme: the method preset under the variant's viscosity terms (the appendix figures: paper);
-    viscosity: further changes of the viscosity section; mfm: of the mfm section."""
+    viscosity: further changes of the viscosity section; mfm: of the mfm section; sph: of the sph
+    section beyond n_neighbours and density (e.g. the kernel)."""
     ring = {"n_particles": n_particles, "x_min": 0.5, "x_max": 1.5}
     ring.update(ring_overrides)
     cfg = {
         "name": f"ring_{variant}", "scheme": scheme, "setup": "ring", "ring": ring,
         "viscosity": {**VARIANTS[variant], **(viscosity or {})},
-        "sph": {"n_neighbours": n_neighbours, "density": density},
+        "sph": {"n_neighbours": n_neighbours, "density": density, **(sph or {})},
         "output": {"time_unit": "s", "checkpoint_every": t_end_s, "record_every": t_end_s / 4,
                    "profile_every": t_end_s / 2, "profile_bins": 30, "progress_every": 1e9},
     }
