@@ -10,7 +10,8 @@ pairs beyond the support, which add exactly 0 (the same sums up to the rounding 
 vectorised runs), so the extra time is the cost of the extra pairs alone; with the pairs and
 runs per particle of both flag sets it splits each pass into a part per pair and a part per
 row and run. Prints, per pass, the two median times, the pairs and runs, the cost per pair and
-the share of the pass that the pairs take. Recorded in docs/performance.md ("Why the pair
+the share of the pass that the pairs take (the gradient and force passes sum over flagged half
+leaves, the density pass over whole leaves; `leafpass.leaf_masks`). Recorded in docs/performance.md ("Why the pair
 passes did not get faster").
 """
 import argparse
@@ -35,7 +36,7 @@ def main():
     from sphcore import derivs
     from sphcore.config import validate
     from sphcore.simulation import Simulation
-    from sphcore.sph.neighbours import LEAF
+    from sphcore.sph.neighbours import BOTH_HALVES, HALF, LEAF
 
     flag_arg = {"leaf_density": 6, "leaf_gradient": 9, "leaf_force": 13}   # position of `flags`
     calls = {}
@@ -58,8 +59,8 @@ def main():
         setattr(derivs, name, fn)
 
     @njit(cache=False)
-    def pairs_and_runs(n, cstart, cleaf, flags, rows):
-        """Pairs and runs of consecutive flagged leaves, per evaluated row."""
+    def pairs_and_runs(n, cstart, cleaf, flags, rows, halves):
+        """Pairs and runs of consecutive flagged leaves (halves: of flagged halves), per evaluated row."""
         pairs = runs = count = 0
         for leaf in range(cstart.size - 1):
             c0, c1 = cstart[leaf], cstart[leaf + 1]
@@ -68,13 +69,17 @@ def main():
                     continue
                 count += 1
                 row = LEAF * c0 + (i - leaf * LEAF) * (c1 - c0)
-                prev = -2
+                end = -1
                 for k in range(c1 - c0):
-                    if flags[row + k]:
-                        other = cleaf[c0 + k]
-                        pairs += min(n, (other + 1) * LEAF) - other * LEAF
-                        runs += 0 if other == prev + 1 else 1
-                        prev = other
+                    f = flags[row + k]
+                    if f == 0:
+                        continue
+                    other = cleaf[c0 + k]
+                    s0 = other * LEAF + (0 if (f & 1 or not halves) else HALF)
+                    s1 = min(n, other * LEAF + (LEAF if (f & 2 or not halves) else HALF))
+                    pairs += s1 - s0
+                    runs += 0 if s0 == end else 1
+                    end = s1
         return pairs / max(count, 1), runs / max(count, 1)
 
     print(f"N = {sim.gas.x.size}, {config.NUMBA_NUM_THREADS} thread(s)")
@@ -84,14 +89,15 @@ def main():
         fn, args, kw = calls[name]
         kw = {k: v for k, v in kw.items() if k != "out"}   # new outputs: the state's arrays stay as they are
         flags = args[pos]
-        every = np.ones_like(flags)
+        every = np.full_like(flags, BOTH_HALVES)   # every candidate leaf, whole
         with_all = list(args)
         with_all[pos] = every
         x, cstart, cleaf = args[0], args[pos - 2], args[pos - 1]
         rows = args[pos + (1 if name == "leaf_density" else 3 if name == "leaf_gradient" else 2)]
         rows = np.zeros(0, np.uint8) if rows is None else rows
-        p_f, r_f = pairs_and_runs(x.size, cstart, cleaf, flags, rows)
-        p_a, r_a = pairs_and_runs(x.size, cstart, cleaf, every, rows)
+        halves = name != "leaf_density"   # the density pass sums whole leaves (`passes.leaf_density`)
+        p_f, r_f = pairs_and_runs(x.size, cstart, cleaf, flags, rows, halves)
+        p_a, r_a = pairs_and_runs(x.size, cstart, cleaf, every, rows, halves)
         fn(*args, **kw)
         fn(*with_all, **kw)
         t_f, t_a = [], []
