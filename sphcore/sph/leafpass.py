@@ -30,7 +30,7 @@ from numba.extending import intrinsic
 
 from ..workspace import Workspace
 from .kernels import SIGMA_2D
-from .neighbours import BOTH_HALVES, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, tree_size
+from .neighbours import BOTH_HALVES, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, span_box, tree_size
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 CHUNK = 4                               # leaves per parallel work item
@@ -219,25 +219,10 @@ def max_candidates(cstart):
 def half_boxes(x, y, h, out):
     """The boxes of the leaves' halves: out[2 L + s] = (x min, x max, y min, y max, h max) of
     particles LEAF L + HALF s ... LEAF L + HALF (s + 1) - 1 (out: (2 n_leaf, 5)); an empty half
-    (the last leaf's) gets an empty box (min +inf, max -inf, h 0), which no particle reaches."""
+    (the last leaf's) gets an empty box, which no particle reaches (`neighbours.span_box`)."""
     n = x.size
     for b in prange(out.shape[0]):
-        x0 = np.inf
-        x1 = -np.inf
-        y0 = np.inf
-        y1 = -np.inf
-        hm = 0.0
-        for j in range(b * HALF, min(n, (b + 1) * HALF)):
-            x0 = min(x0, x[j])
-            x1 = max(x1, x[j])
-            y0 = min(y0, y[j])
-            y1 = max(y1, y[j])
-            hm = max(hm, h[j])
-        out[b, 0] = x0
-        out[b, 1] = x1
-        out[b, 2] = y0
-        out[b, 3] = y1
-        out[b, 4] = hm
+        span_box(x, y, h, b * HALF, min(n, (b + 1) * HALF), out, b)
     return out
 
 

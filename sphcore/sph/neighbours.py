@@ -184,6 +184,28 @@ def tree_size(n):
     return n_leaf, p2
 
 
+@njit(inline="always", cache=True)
+def span_box(x, y, h, j0, j1, out, k):
+    """out[k] = (x min, x max, y min, y max, h max) of particles j0 ... j1 - 1; an empty span
+    gets an empty box (min +inf, max -inf, h -1), which no particle reaches."""
+    x0 = np.inf
+    x1 = -np.inf
+    y0 = np.inf
+    y1 = -np.inf
+    hm = -1.0
+    for j in range(j0, j1):
+        x0 = min(x0, x[j])
+        x1 = max(x1, x[j])
+        y0 = min(y0, y[j])
+        y1 = max(y1, y[j])
+        hm = max(hm, h[j])
+    out[k, 0] = x0
+    out[k, 1] = x1
+    out[k, 2] = y0
+    out[k, 3] = y1
+    out[k, 4] = hm
+
+
 @njit(parallel=True, cache=True)
 def build_tree(x, y, h, out=None):
     """Node boxes (xmin, xmax, ymin, ymax, hmax) of the implicit tree over sorted particles.
@@ -205,23 +227,7 @@ def build_tree(x, y, h, out=None):
         box[k, 3] = -np.inf
         box[k, 4] = -1.0
     for leaf in prange(p2):
-        x0 = np.inf
-        x1 = -np.inf
-        y0 = np.inf
-        y1 = -np.inf
-        hm = -1.0
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            x0 = min(x0, x[i])
-            x1 = max(x1, x[i])
-            y0 = min(y0, y[i])
-            y1 = max(y1, y[i])
-            hm = max(hm, h[i])
-        k = p2 + leaf
-        box[k, 0] = x0
-        box[k, 1] = x1
-        box[k, 2] = y0
-        box[k, 3] = y1
-        box[k, 4] = hm
+        span_box(x, y, h, leaf * LEAF, min(n, (leaf + 1) * LEAF), box, p2 + leaf)
     for k in range(p2 - 1, 0, -1):
         a = 2 * k
         b = 2 * k + 1
