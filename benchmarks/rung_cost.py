@@ -10,14 +10,16 @@ force evaluation is timed (process CPU) with the particles it evaluates for (the
 those whose step ends at that tick). An evaluation's CPU is shared equally among its active
 particles, which attributes it to their rungs (step dt_max / 2^k) and to their radii. Prints,
 per variant: CPU per orbit, the share inside the evaluations, evaluations and particle updates
-per orbit; the share of CPU and of particles on each rung; the share of CPU by radius (held
-annuli apart). Variants:
+per orbit, a linear fit of an evaluation's CPU against its active particles (a fixed cost and
+one per particle) and the share of the small evaluations (< 1 % of the particles active); the
+share of CPU and of particles on each rung; the share of CPU by radius (held annuli apart). Variants:
 
   default      the default scheme (reconstructed-jump viscosity, damping zones, held annuli)
   no_held      without held annuli (disc.buffer 0)
   no_damping   without the wave-damping zones (disc.damping_in / damping_out 0)
   no_rav       without the reconstructed-jump viscosity (viscosity.rav false)
   paper        the paper's scheme (scheme: paper)
+  mfm          the meshless finite-mass scheme (scheme: mfm), the `figures` gap group's
 
 One process; the variants run one after the other (compare their CPU with the machine's load
 in mind; the shares within a run do not depend on it). Recorded in docs/performance.md ("Where
@@ -35,7 +37,7 @@ sys.path.insert(0, str(ROOT / "studies"))
 
 VARIANTS = {"default": {}, "no_held": {"disc": {"buffer": 0.0}},
             "no_damping": {"disc": {"damping_in": 0.0, "damping_out": 0.0}},
-            "no_rav": {"viscosity": {"rav": False}}, "paper": {"scheme": "paper"}}
+            "no_rav": {"viscosity": {"rav": False}}, "paper": {"scheme": "paper"}, "mfm": {"scheme": "mfm"}}
 RADII = (1.0, 2.0, 3.0, 4.5, 6.0, 7.5, 10.0)   # AU: the bins of the CPU-by-radius table
 
 
@@ -52,6 +54,7 @@ def measure(name, n, orbits):
     count_rung = np.zeros(n_rung)
     cpu_radius = np.zeros(len(RADII))   # len(RADII) - 1 radial bins, the last entry: held annuli
     totals = {"eval_cpu": 0.0, "evals": 0, "updates": 0}
+    per_eval = []   # (active particles, CPU s) of every evaluation measured
     evaluate = sim.evaluate
 
     def timed(vx, vy, sigma, active=None):
@@ -66,6 +69,7 @@ def measure(name, n, orbits):
         if k == 0:
             return out
         share = dt / k
+        per_eval.append((k, dt))
         totals["eval_cpu"] += dt
         totals["evals"] += 1
         totals["updates"] += k
@@ -86,7 +90,12 @@ def measure(name, n, orbits):
         sim.step()
     cpu = time.process_time() - c0
     span = (sim.t - t_start) / unit
-    return {"name": name, "n": sim.gas.n, "cpu_orbit": cpu / span, "eval_share": totals["eval_cpu"] / cpu,
+    k, t = np.array(per_eval, float).T
+    fixed, per_particle = np.linalg.lstsq(np.vstack([np.ones_like(k), k]).T, t, rcond=None)[0]
+    small = k < 0.01 * sim.gas.n
+    return {"fixed_ms": 1e3 * fixed, "per_particle_us": 1e6 * per_particle, "evals": k.size,
+            "small_share": float(t[small].sum() / t.sum()), "small_evals": int(small.sum()),
+            "name": name, "n": sim.gas.n, "cpu_orbit": cpu / span, "eval_share": totals["eval_cpu"] / cpu,
             "evals_orbit": totals["evals"] / span, "updates_orbit": totals["updates"] / span,
             "cpu_rung": cpu_rung / max(cpu_rung.sum(), 1e-300), "count_rung": count_rung / max(count_rung.sum(), 1),
             "cpu_radius": cpu_radius / max(cpu_radius.sum(), 1e-300)}
@@ -96,7 +105,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=16000)
     ap.add_argument("--orbits", default="2,8", help="measure from,to (orbits at 5.2 AU)")
-    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--variants", default="default,no_held,no_damping,no_rav,paper")
     a = ap.parse_args()
     orbits = tuple(float(v) for v in a.orbits.split(","))
     if len(orbits) != 2 or not 0 <= orbits[0] < orbits[1]:
@@ -111,7 +120,10 @@ def main():
         results.append(res)
         print(f"{name}: {res['cpu_orbit']:.2f} s CPU per orbit ({res['eval_share']:.0%} in the evaluations), "
               f"{res['evals_orbit']:.0f} evaluations and {res['updates_orbit']:.3g} particle updates per orbit, "
-              f"{res['n']} particles at the end", flush=True)
+              f"{res['n']} particles at the end; an evaluation costs {res['fixed_ms']:.2f} ms + "
+              f"{res['per_particle_us']:.2f} us per active particle (fit over {res['evals']}); the "
+              f"{res['small_evals']} that update < 1 % of the particles take {res['small_share']:.0%} of the "
+              f"evaluations' CPU", flush=True)
     rungs = sorted({k for r in results for k in range(r["cpu_rung"].size) if r["count_rung"][k] > 0})
     print("\n| variant | CPU s per orbit | in evaluations | evaluations per orbit | particle updates per orbit | "
           + " | ".join(f"rung {k}: CPU / particles" for k in rungs) + " |")
