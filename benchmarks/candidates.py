@@ -4,10 +4,10 @@
 
 After two steps of the reference disc (params/reference.yaml, N = --n), from the flags of the
 gradient and force passes (`Derivs.nb`):
-  - candidate pairs per particle (the particles of its flagged leaves), neighbours, runs
-    (flagged leaves consecutive in memory, summed as one vectorised loop) and the empty runs and
-    leaves (no particle j inside h_i + h_j);
-  - the gradient and force passes on these flags and on flags with every empty leaf cleared (an
+  - candidate pairs per particle (the particles of its flagged half leaves), neighbours, runs
+    (flagged halves consecutive in memory, summed as one vectorised loop) and the empty runs and
+    halves (no particle j inside h_i + h_j);
+  - the gradient and force passes on these flags and on flags with every empty half cleared (an
     exact per-particle test of the leaf's particles), alternated in one process: the time the
     pruning saves, the time its test costs, and whether the sums stay bitwise the same (they do
     not: a cleared leaf inside a run splits the run, and the vectorised sums are reassociated).
@@ -36,49 +36,53 @@ def main():
     from sphcore.simulation import Simulation
     from sphcore.derivs import force_options   # noqa: I001  (after the simulation: the package's import order)
     from sphcore.sph import passes
-    from sphcore.sph.neighbours import LEAF
+    from sphcore.sph.neighbours import HALF, LEAF
 
     @njit(cache=False)
     def run_stats(x, y, h, cstart, cleaf, flags):
-        """Per particle: candidate pairs, runs, empty runs, pairs in empty runs, empty leaves."""
+        """Per particle: candidate pairs, runs, empty runs, pairs in empty runs, empty halves
+        (the flags' bit s: half s of a candidate leaf, `leafpass.leaf_masks`)."""
         n = x.size
-        tot = runs = dead_runs = dead_pairs = dead_leaves = 0
+        tot = runs = dead_runs = dead_pairs = dead_halves = 0
         for leaf in range(cstart.size - 1):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
                 row = LEAF * c0 + (i - leaf * LEAF) * n_c
-                prev = -2
+                end = -2
                 live = True
                 pairs = 0
                 for k in range(n_c + 1):
-                    if k < n_c and flags[row + k] == 0:
-                        continue
-                    other = cleaf[c0 + k] if k < n_c else -2
-                    if k == n_c or other != prev + 1:   # the run so far ends
-                        if prev >= 0:
-                            runs += 1
-                            if not live:
-                                dead_runs += 1
-                                dead_pairs += pairs
-                        live = False
-                        pairs = 0
-                    if k < n_c:
+                    for half in range(2):
+                        if k < n_c and (flags[row + k] >> half) & 1 == 0:
+                            continue
+                        j0 = cleaf[c0 + k] * LEAF + half * HALF if k < n_c else -1
+                        if k == n_c or j0 != end:   # the run so far ends
+                            if end >= 0:
+                                runs += 1
+                                if not live:
+                                    dead_runs += 1
+                                    dead_pairs += pairs
+                            live = False
+                            pairs = 0
+                        if k == n_c:
+                            break
+                        j1 = min(n, j0 + HALF)
                         lv = False
-                        for j in range(other * LEAF, min(n, (other + 1) * LEAF)):
+                        for j in range(j0, j1):
                             s = h[i] + h[j]
                             if (x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2 < s * s:
                                 lv = True
-                        dead_leaves += 0 if lv else 1
+                        dead_halves += 0 if lv else 1
                         live = live or lv
-                        pairs += min(n, (other + 1) * LEAF) - other * LEAF
-                        tot += min(n, (other + 1) * LEAF) - other * LEAF
-                        prev = other
-        return tot / n, runs / n, dead_runs / n, dead_pairs / n, dead_leaves / n
+                        pairs += j1 - j0
+                        tot += j1 - j0
+                        end = j1
+        return tot / n, runs / n, dead_runs / n, dead_pairs / n, dead_halves / n
 
     @njit(parallel=True, cache=False)
     def prune(x, y, h, cstart, cleaf, flags, out):
-        """flags with every flagged leaf cleared that holds no j within 1.000001 (h_i + h_j) of i."""
+        """flags with every flagged half cleared that holds no j within 1.000001 (h_i + h_j) of i."""
         n = x.size
         for leaf in prange(cstart.size - 1):
             c0 = cstart[leaf]
@@ -87,15 +91,25 @@ def main():
                 row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 for k in range(n_c):
                     f = flags[row + k]
-                    if f != 0:
-                        j0 = cleaf[c0 + k] * LEAF
-                        live = 0
-                        for j in range(j0, min(n, j0 + LEAF)):
-                            s = 1.000001 * (h[i] + h[j])
-                            live |= 0 if (x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2 >= s * s else 1
-                        f = live
-                    out[row + k] = f
+                    kept = 0
+                    for half in range(2):
+                        if (f >> half) & 1:
+                            j0 = cleaf[c0 + k] * LEAF + half * HALF
+                            live = 0
+                            for j in range(j0, min(n, j0 + HALF)):
+                                s = 1.000001 * (h[i] + h[j])
+                                live |= 0 if (x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2 >= s * s else 1
+                            kept |= live << half
+                    out[row + k] = kept
         return out
+
+    @njit(cache=False)
+    def halves_flagged(flags):
+        """The number of flagged halves."""
+        c = 0
+        for f in flags:
+            c += (f & 1) + ((f >> 1) & 1)
+        return c
 
     cfg = yaml.safe_load(open(_util.ROOT / "params" / "reference.yaml"))
     cfg["disc"]["n_particles"] = a.n
@@ -107,7 +121,7 @@ def main():
     tot, runs, dead_runs, dead_pairs, dead_leaves = run_stats(g.x, g.y, g.h, cstart, cleaf, flags)
     print(f"N = {g.n}: {tot:.1f} candidate pairs per particle for {np.mean(d.n_nb):.1f} neighbours; "
           f"{runs:.2f} runs, {dead_runs:.2f} of them empty ({dead_pairs:.1f} pairs); "
-          f"{flags.sum() / g.n:.2f} flagged leaves, {dead_leaves:.2f} of them empty")
+          f"{halves_flagged(flags) / g.n:.2f} flagged half leaves, {dead_leaves:.2f} of them empty")
     pf = np.empty_like(flags)
     prune(g.x, g.y, g.h, cstart, cleaf, flags, pf)
     vx, vy, sigma, n = d.vx, d.vy, d.sigma, g.n
@@ -130,7 +144,7 @@ def main():
             t[name].append(time.perf_counter() - t0)
     med = {k: 1e3 * float(np.median(v)) for k, v in t.items()}
     same = np.array_equal(force(flags)[0], force(pf)[0])
-    print(f"pruned: {pf.sum() / g.n:.2f} flagged leaves per particle; median ms: " +
+    print(f"pruned: {halves_flagged(pf) / g.n:.2f} flagged half leaves per particle; median ms: " +
           ", ".join(f"{k} {v:.1f}" for k, v in med.items()) +
           f"; saved {med['gradient'] + med['force'] - med['gradient pruned'] - med['force pruned']:.1f} ms "
           f"for {med['prune']:.1f} ms of test; force bitwise the same: {same}; load {os.getloadavg()[0]:.2f}")
