@@ -304,23 +304,23 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                     mj = m[j]
                     drate -= (mj * fac) * (dvx * dx + dvy * dy)
                     cnt += 1 if r2 < sh * sh else 0
-                    if want_gradient:
-                        vj = vol[j] * fac
-                        gxx += vj * dvx * dx
-                        gxy += vj * dvx * dy
-                        gyx += vj * dvy * dx
-                        gyy += vj * dvy * dy
-                        if cmat is not None:
-                            kxx -= vj * dx * dx
-                            kxy -= vj * dx * dy
-                            kyy -= vj * dy * dy
-                    if want_xsph:
-                        if wendland is None:
-                            wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
-                        else:
-                            wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
-                        cx += wx * dvx
-                        cy += wx * dvy
+                    # the velocity gradient and the XSPH sums whether wanted or not (stored only when
+                    # wanted): a run-time test inside the pair loop costs more than the sums
+                    vj = vol[j] * fac
+                    gxx += vj * dvx * dx
+                    gxy += vj * dvx * dy
+                    gyx += vj * dvy * dx
+                    gyy += vj * dvy * dy
+                    if cmat is not None:
+                        kxx -= vj * dx * dx
+                        kxy -= vj * dx * dy
+                        kyy -= vj * dy * dy
+                    if wendland is None:
+                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                    else:
+                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
+                    cx += wx * dvx
+                    cy += wx * dvy
                     if tmat is not None:
                         if wendland is None:
                             wv = vol[j] * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
@@ -416,7 +416,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
         t0[i] = tau[i, 0] if want_shear else 0.0
         t1[i] = tau[i, 1] if want_shear else 0.0
         t2[i] = tau[i, 2] if want_shear else 0.0
-    bulk16 = -bulk_f / 16.0
+    bulk16 = -bulk_f / 16.0 if want_bulk else 0.0   # 0: the bulk term adds exactly 0 (no branch in the pair loop)
     for leaf in prange(n_leaf):
         for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
             if active is not None and active[i] == 0:
@@ -555,13 +555,12 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         pj_s2 = ps2[j]
                         axi += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
                         ayi += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
-                    if want_bulk:
-                        # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
-                        # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
-                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                        sdiv = divi + div[j]
-                        dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
-                        coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
+                    # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
+                    # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
+                    vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                    sdiv = divi + div[j]
+                    dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
+                    coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
                     if gradv is not None:
                         pi_ij, mu = rav_pair(dx, dy, r2, q, sh, vxi - vx[j], vyi - vy[j], gi00, gi01, gi10, gi11,
                                              gradv[0, j], gradv[1, j], gradv[2, j], gradv[3, j],
@@ -576,13 +575,13 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                         s8 += u4 * u4
                     ex = coef * dx
                     ey = coef * dy
-                    if want_shear:
-                        cc = inv_si * inv_s[j]
-                        txx = ti0 + t0[j]
-                        txy = ti1 + t1[j]
-                        tyy = ti2 + t2[j]
-                        ex += cc * (txx * dx + txy * dy)
-                        ey += cc * (txy * dx + tyy * dy)
+                    # the Flebbe stress (t0-t2 are 0 without shear: it adds exactly 0, with no test in the loop)
+                    cc = inv_si * inv_s[j]
+                    txx = ti0 + t0[j]
+                    txy = ti1 + t1[j]
+                    tyy = ti2 + t2[j]
+                    ex += cc * (txx * dx + txy * dy)
+                    ey += cc * (txy * dx + tyy * dy)
                     axi += g * ex
                     ayi += g * ey
                 run0 = s0
