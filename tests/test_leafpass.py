@@ -62,6 +62,31 @@ def test_leaf_passes_match_list_passes(mg):
         assert np.max(np.abs(a[key] - b[key])) <= 1e-11 * scale, key
 
 
+def test_switched_off_terms_add_nothing():
+    """The production pair loops test no switch: a term that is off is added with a zero factor
+    (stress, bulk) or summed and not stored (velocity gradient, XSPH). The force without shear
+    and bulk equals the list pass's with the same switches, and the gradient pass's continuity
+    rate and divergence do not depend on whether the gradient and XSPH are wanted."""
+    x, y, vx, vy, m, h = _particles()
+    nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
+    sigma = passes.leaf_density(x, y, m, h, *nb)
+    wanted = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
+    bare = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, False, False)
+    assert np.array_equal(wanted[0], bare[0]) and np.array_equal(wanted[1], bare[1])
+    assert not bare[2].any() and not bare[3].any()        # nothing stored for what is not wanted
+    div = wanted[1]
+    tau = shear_tensor(wanted[2], 1e-5, sigma)            # a stress that must not enter with shear off
+    cs = 0.05 / np.sqrt(np.hypot(x, y))
+    off = switches(False)._replace(shear=False, bulk=False)
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, off)
+    start, nbr = neighbour_list(x, y, h)
+    rx, ry, _ = reference.force_pass(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, start, nbr, off)
+    on_x = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(False))[0]
+    assert np.max(np.abs(on_x - ax)) > 1e-6 * np.max(np.abs(rx))   # the switches do change the force here
+    for a, b in ((ax, rx), (ay, ry)):
+        assert np.max(np.abs(a - b)) <= 1e-11 * np.max(np.abs(b))
+
+
 def test_leaf_passes_independent_of_thread_count():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 threads")

@@ -2,9 +2,10 @@
 
 `ViscositySwitches` is what the SPH passes read about viscosity (a namedtuple, so numba passes
 it into compiled code as one argument); `switches_from_config` builds it once from the
-`viscosity` section. A term whose flag is False is not computed. The pair sums themselves live
-in the leaf passes (`sph/leafpass.py`, production) and in the list-based reference
-(`sph/reference.py`); this module holds the per-particle parts:
+`viscosity` section. A term whose flag is False adds nothing (the production pair loops add the
+stress and bulk terms with a zero factor, so that they test no switch inside the loop). The
+pair sums themselves live in the leaf passes (`sph/leafpass.py`, production) and in the
+list-based reference (`sph/reference.py`); this module holds the per-particle parts:
 
 - Flebbe et al. (1994) shear stress tau_i = nu Sigma_i s_i (eqs. 16-18), `shear_tensor`;
 - the XSPH drift correction x * sum_j 2 m_j/(Sigma_i + Sigma_j) (v_j - v_i) W_ij (eq. 22),
