@@ -36,7 +36,8 @@ def main():
     from sphcore import derivs
     from sphcore.config import validate
     from sphcore.simulation import Simulation
-    from sphcore.sph.neighbours import BOTH_HALVES, HALF, LEAF
+    from sphcore.sph.leafpass import flagged_span
+    from sphcore.sph.neighbours import BOTH_HALVES, LEAF
 
     flag_arg = {"leaf_density": 6, "leaf_gradient": 9, "leaf_force": 13}   # position of `flags`
     calls = {}
@@ -75,8 +76,7 @@ def main():
                     if f == 0:
                         continue
                     other = cleaf[c0 + k]
-                    s0 = other * LEAF + (0 if (f & 1 or not halves) else HALF)
-                    s1 = min(n, other * LEAF + (LEAF if (f & 2 or not halves) else HALF))
+                    s0, s1 = flagged_span(other, f if halves else BOTH_HALVES, n)
                     pairs += s1 - s0
                     runs += 0 if s0 == end else 1
                     end = s1

@@ -30,8 +30,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM, bits_f64, f64_bits
-from ..sph.neighbours import HALF, LEAF
+from ..sph.leafpass import FM, bits_f64, f64_bits, flagged_span
+from ..sph.neighbours import LEAF
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
@@ -134,8 +134,7 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
                     f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
                     if f == 0:
                         continue
-                    s0 = other * LEAF + (0 if f & 1 else HALF)
-                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    s0, s1 = flagged_span(other, f, n)
                     if s0 == run1 and run1 > run0:
                         run1 = s1
                         continue
@@ -312,8 +311,7 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
                     f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
                     if f == 0:
                         continue
-                    s0 = other * LEAF + (0 if f & 1 else HALF)
-                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    s0, s1 = flagged_span(other, f, n)
                     if s0 == run1 and run1 > run0:
                         run1 = s1
                         continue

@@ -215,6 +215,25 @@ def max_candidates(cstart):
     return max_c
 
 
+@njit(inline="always", cache=True)
+def flagged_span(other, flag, n):
+    """The particles [s0, s1) of candidate leaf `other` that a nonzero flag of `leaf_masks` gives
+    (bit s: half s; both bits: the whole leaf), for the passes' run walk."""
+    s0 = other * LEAF + (0 if flag & 1 else HALF)
+    s1 = min(n, other * LEAF + (LEAF if flag & 2 else HALF))
+    return s0, s1
+
+
+@njit(inline="always", cache=True)
+def box_reached(cbox, f0, k, xi, yi, hi):
+    """Does the box in rows f0 ... f0 + 4 of column k of cbox (x min, x max, y min, y max,
+    h max) lie within h_i + h max of (xi, yi)? (box distance)"""
+    dx = max(cbox[f0, k] - xi, 0.0, xi - cbox[f0 + 1, k])
+    dy = max(cbox[f0 + 2, k] - yi, 0.0, yi - cbox[f0 + 3, k])
+    r = hi + cbox[f0 + 4, k]
+    return dx * dx + dy * dy < r * r
+
+
 @njit(parallel=True, cache=True)
 def half_boxes(x, y, h, out):
     """The boxes of the leaves' halves: out[2 L + s] = (x min, x max, y min, y max, h max) of
@@ -271,19 +290,11 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=Non
                 row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 if hbox is None:
                     for k in range(n_c):
-                        dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
-                        dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
-                        r = hi + cbox[4, k]
-                        flags[row + k] = BOTH_HALVES if dx * dx + dy * dy < r * r else 0
+                        flags[row + k] = BOTH_HALVES if box_reached(cbox, 0, k, xi, yi, hi) else 0
                 else:
                     for k in range(n_c):
-                        dx = max(cbox[0, k] - xi, 0.0, xi - cbox[1, k])
-                        dy = max(cbox[2, k] - yi, 0.0, yi - cbox[3, k])
-                        r = hi + cbox[4, k]
-                        ex = max(cbox[5, k] - xi, 0.0, xi - cbox[6, k])
-                        ey = max(cbox[7, k] - yi, 0.0, yi - cbox[8, k])
-                        s = hi + cbox[9, k]
-                        flags[row + k] = (1 if dx * dx + dy * dy < r * r else 0) | (2 if ex * ex + ey * ey < s * s else 0)
+                        flags[row + k] = ((1 if box_reached(cbox, 0, k, xi, yi, hi) else 0)
+                                          | (2 if box_reached(cbox, 5, k, xi, yi, hi) else 0))
     return flags
 
 

@@ -19,8 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
-from .leafpass import FM, TINY
-from .neighbours import HALF, LEAF
+from .leafpass import FM, TINY, flagged_span
+from .neighbours import LEAF
 
 
 @njit(inline="always", cache=True)
@@ -272,8 +272,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
                     f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
                     if f == 0:
                         continue
-                    s0 = other * LEAF + (0 if f & 1 else HALF)
-                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    s0, s1 = flagged_span(other, f, n)
                     if s0 == run1 and run1 > run0:
                         run1 = s1
                         continue
@@ -470,8 +469,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                     f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
                     if f == 0:
                         continue
-                    s0 = other * LEAF + (0 if f & 1 else HALF)
-                    s1 = min(n, other * LEAF + (LEAF if f & 2 else HALF))
+                    s0, s1 = flagged_span(other, f, n)
                     if s0 == run1 and run1 > run0:
                         run1 = s1
                         continue
