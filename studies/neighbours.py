@@ -72,12 +72,11 @@ def latest(path, key):
     return rows
 
 
-def free_disc(name):
+def free_disc(records, name):
     """(rms v_r/c_s at 10 orbits, alpha_R and nu_eff/nu0 over orbits 5-10, CPU s per orbit) of a
-    planet-free run of results/studies/quiet_disc.jsonl, or None."""
+    planet-free run among the rows of results/studies/quiet_disc.jsonl (records), or None."""
     import numpy as np
-    rows = [json.loads(line) for line in open(OUT / "quiet_disc.jsonl")] if (OUT / "quiet_disc.jsonl").exists() else []
-    rows = [r for r in rows if r["name"] == name]
+    rows = [r for r in records if r["name"] == name]
     if not rows:
         return None
     at10 = [r for r in rows if abs(r["orbit"] - 10.0) < 1e-6]
@@ -93,6 +92,8 @@ def summary(which, plot):
     from grid_gap import _snap
     gaps = latest(OUT / "grid_gap.jsonl", lambda r: r["name"])
     rings = latest(RING, lambda r: (r["kernel"], r["neighbours"], r["n"]))
+    free_path = OUT / "quiet_disc.jsonl"
+    free_rows = [json.loads(line) for line in open(free_path)] if free_path.exists() else []
     ring_n = sorted({key[2] for key in rings})
     sizes = " / ".join(f"{n:,}" for n in ring_n)
     print("| kernel | neighbours | h/H at 5.2 AU | gap: CPU h per 20 orbits | gap: L1 at 10 / 20 | gap: f_min at 10 / 20 "
@@ -103,7 +104,7 @@ def summary(which, plot):
     table = []
     for kernel, nb in which:
         g = gaps.get(f"nb{nb}_{kernel}")
-        f = free_disc(f"free16k_nb{nb}_{kernel}")
+        f = free_disc(free_rows, f"free16k_nb{nb}_{kernel}")
         r = [rings.get((kernel, nb, n)) for n in ring_n]
         ring_cell = (lambda key, fmt: " / ".join(fmt.format(x[key]) if x else "-" for x in r) if r else "-")
         s10, s20 = (_snap(g, 10.0), _snap(g, 20.0)) if g else (None, None)
