@@ -81,8 +81,8 @@ def worker(n, repeat):
                 t = _util.Timer()
             if variant == "leaf":
                 cand = t.time("tree", lambda *a: leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(*a)), x, y, h)
-                sig = t.time("density", passes.leaf_density, x, y, m, h, *cand)[own]
-                ds, div, vg, _, nnb = t.time("gradient", passes.leaf_gradient, x, y, vx, vy, m, sig, h, *cand,
+                sig = t.time("density", passes.leaf_density, x, y, m, h, cand.runs)[own]
+                ds, div, vg, _, nnb = t.time("gradient", passes.leaf_gradient, x, y, vx, vy, m, sig, h, cand.runs,
                                              True, False)
             else:
                 start, nbr = t.time("tree", neighbours.neighbour_list, x, y, h)
@@ -93,7 +93,7 @@ def worker(n, repeat):
             tau = t.time("stress", shear_tensor, vg, nu, sig)[own]
             cs = np.ones(x.size)
             if variant == "leaf":
-                ax, ay, _ = t.time("force", passes.leaf_force, x, y, vx, vy, m, sig, h, sig, div, tau, cs, *cand,
+                ax, ay, _ = t.time("force", passes.leaf_force, x, y, vx, vy, m, sig, h, sig, div, tau, cs, cand.runs,
                                    visc)
             else:
                 ax, ay, _ = t.time("force", reference.force_pass, x, y, vx, vy, m, sig, h, sig, div, tau, cs, start, nbr,

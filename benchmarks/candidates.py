@@ -36,6 +36,7 @@ def main():
     from sphcore.simulation import Simulation
     from sphcore.derivs import force_options   # noqa: I001  (after the simulation: the package's import order)
     from sphcore.sph import passes
+    from sphcore.sph.leafpass import RUN_WIDTH, leaf_runs
     from sphcore.sph.neighbours import HALF, LEAF
 
     @njit(cache=False)
@@ -117,33 +118,39 @@ def main():
     sim.step()
     sim.step()
     g, d, p = sim.gas, sim.derivs, sim.params
-    cstart, cleaf, flags = d.nb
+    cstart, cleaf, flags, runs_own = d.nb
     tot, runs, dead_runs, dead_pairs, dead_leaves = run_stats(g.x, g.y, g.h, cstart, cleaf, flags)
     print(f"N = {g.n}: {tot:.1f} candidate pairs per particle for {np.mean(d.n_nb):.1f} neighbours; "
           f"{runs:.2f} runs, {dead_runs:.2f} of them empty ({dead_pairs:.1f} pairs); "
           f"{halves_flagged(flags) / g.n:.2f} flagged half leaves, {dead_leaves:.2f} of them empty")
     pf = np.empty_like(flags)
-    prune(g.x, g.y, g.h, cstart, cleaf, flags, pf)
     vx, vy, sigma, n = d.vx, d.vy, d.sigma, g.n
+    runs_pruned = np.empty((n, RUN_WIDTH), np.int32)
 
-    def grad(fl):
-        return passes.leaf_gradient(g.x, g.y, vx, vy, g.m, sigma, g.h, cstart, cleaf, fl, True, p.visc.xsph, None,
+    def pruned_runs(fl):
+        """The test and the run table of the pruned flags (both are its cost)."""
+        prune(g.x, g.y, g.h, cstart, cleaf, fl, pf)
+        return leaf_runs(cstart, cleaf, pf, runs_pruned)
+    pruned_runs(flags)
+
+    def grad(runs):
+        return passes.leaf_gradient(g.x, g.y, vx, vy, g.m, sigma, g.h, runs, True, p.visc.xsph, None,
                                     cmat=np.zeros((n, 3)))
 
-    def force(fl):
-        return passes.leaf_force(g.x, g.y, vx, vy, g.m, sigma, g.h, d.pressure, d.div, d.tau, d.cs, cstart, cleaf, fl,
+    def force(runs):
+        return passes.leaf_force(g.x, g.y, vx, vy, g.m, sigma, g.h, d.pressure, d.div, d.tau, d.cs, runs,
                                  p.visc, None, **force_options(p, d.gradv, d.tinv))
     t = {k: [] for k in ("prune", "gradient", "gradient pruned", "force", "force pruned")}
-    grad(flags), grad(pf), force(flags), force(pf)
+    grad(runs_own), grad(runs_pruned), force(runs_own), force(runs_pruned)
     for _ in range(a.repeat):
-        for name, f, arg in (("prune", lambda fl: prune(g.x, g.y, g.h, cstart, cleaf, fl, pf), flags),
-                             ("gradient", grad, flags), ("gradient pruned", grad, pf),
-                             ("force", force, flags), ("force pruned", force, pf)):
+        for name, f, arg in (("prune", pruned_runs, flags),
+                             ("gradient", grad, runs_own), ("gradient pruned", grad, runs_pruned),
+                             ("force", force, runs_own), ("force pruned", force, runs_pruned)):
             t0 = time.perf_counter()
             f(arg)
             t[name].append(time.perf_counter() - t0)
     med = {k: 1e3 * float(np.median(v)) for k, v in t.items()}
-    same = np.array_equal(force(flags)[0], force(pf)[0])
+    same = np.array_equal(force(runs_own)[0], force(runs_pruned)[0])
     print(f"pruned: {halves_flagged(pf) / g.n:.2f} flagged half leaves per particle; median ms: " +
           ", ".join(f"{k} {v:.1f}" for k, v in med.items()) +
           f"; saved {med['gradient'] + med['force'] - med['gradient pruned'] - med['force pruned']:.1f} ms "

@@ -50,8 +50,8 @@ def main():
     from sphcore.integrators.timestep import candidate_position
     from sphcore.simulation import Simulation
     from sphcore.sph.kernels import SIGMA_2D
-    from sphcore.sph.leafpass import FM, leaf_candidates, leaf_neighbours
-    from sphcore.sph.neighbours import LEAF
+    from sphcore.sph.leafpass import FM, RUN_WIDTH, leaf_candidates, leaf_neighbours, leaf_runs
+    from sphcore.sph.neighbours import BOTH_HALVES, LEAF
     from sphcore.sph.passes import leaf_density
 
     @njit(cache=False)
@@ -153,7 +153,7 @@ def main():
     sim.step()
     g = sim.gas
     x, y, m, h = g.x, g.y, g.m, g.h
-    cstart, cleaf, flags = leaf_neighbours(x, y, h, leaf_candidates(x, y, h))
+    cstart, cleaf, flags, runs = leaf_neighbours(x, y, h, leaf_candidates(x, y, h), halves=False)   # as the density pass
     cleaf = cleaf[:cstart[-1]]
     rev = reverse_entries(cstart, cleaf)
     if (rev < 0).any():
@@ -162,7 +162,8 @@ def main():
     max_run = LEAF * int(np.max(np.diff(cstart)))
     slots = np.zeros(LEAF * cleaf.size)
     stage = np.zeros((config.NUMBA_NUM_THREADS, max_run))
-    every = np.ones_like(flags)
+    every = np.full_like(flags, BOTH_HALVES)
+    runs_every = leaf_runs(cstart, cleaf, every, np.empty((x.size, RUN_WIDTH), np.int32))
 
     def pairs_and_runs(fl, once=False):
         """Pairs visited and runs of consecutive flagged leaves, per particle."""
@@ -172,16 +173,16 @@ def main():
             rows = fl[LEAF * c0:LEAF * c1].reshape(LEAF, c1 - c0)[:min(LEAF, n - LEAF * leaf)]
             keep = cleaf[c0:c1] >= leaf if once else np.ones(c1 - c0, bool)
             sizes = (np.minimum(n, (cleaf[c0:c1] + 1) * LEAF) - cleaf[c0:c1] * LEAF)[keep]
-            visits += int((rows[:, keep] * sizes).sum())
+            visits += int(((rows[:, keep] != 0) * sizes).sum())
             for r in rows[:, keep]:
                 k = cleaf[c0:c1][keep][r != 0]
                 runs += 1 + int(np.sum(np.diff(k) != 1)) if k.size else 0
         return visits / n, runs / n
-    ref = leaf_density(x, y, m, h, cstart, cleaf, flags)
+    ref = leaf_density(x, y, m, h, runs)
     outs = {name: np.empty(n) for name in ("once, staged", "once, inline", "visits only")}
     modes = {"once, staged": 0, "once, inline": 1, "visits only": 2}
-    calls = {"gather": lambda: leaf_density(x, y, m, h, cstart, cleaf, flags),
-             "gather, all": lambda: leaf_density(x, y, m, h, cstart, cleaf, every)}
+    calls = {"gather": lambda: leaf_density(x, y, m, h, runs),
+             "gather, all": lambda: leaf_density(x, y, m, h, runs_every)}
     for name, mode in modes.items():
         calls[name] = (lambda f=density_once_pass(mode), out=outs[name]:
                        f(x, y, m, h, cstart, cleaf, flags, rev, slots, stage, out))

@@ -36,19 +36,25 @@ def main():
     from sphcore import derivs
     from sphcore.config import validate
     from sphcore.simulation import Simulation
-    from sphcore.sph.leafpass import flagged_span
+    from sphcore.sph.leafpass import RUN_WIDTH, flagged_span, leaf_runs
     from sphcore.sph.neighbours import BOTH_HALVES, LEAF
 
-    flag_arg = {"leaf_density": 6, "leaf_gradient": 9, "leaf_force": 13}   # position of `flags`
+    runs_arg = {"leaf_density": 4, "leaf_gradient": 7, "leaf_force": 11}   # position of `runs`
     calls = {}
+    found = {}   # halves: a copy of the last `leaf_neighbours` (its buffers are reused)
 
     def spy(name, fn):
         def call(*args, **kw):
-            calls[name] = (fn, args, kw)
-            return fn(*args, **kw)
+            out = fn(*args, **kw)
+            if name == "leaf_neighbours":
+                halves = args[6] if len(args) > 6 else kw.get("halves", True)
+                found[halves] = tuple(a.copy() for a in out)
+            else:
+                calls[name] = (fn, args, kw, found[name != "leaf_density"])
+            return out
         return call
 
-    originals = {name: getattr(derivs, name) for name in flag_arg}
+    originals = {name: getattr(derivs, name) for name in list(runs_arg) + ["leaf_neighbours"]}
     for name, fn in originals.items():
         setattr(derivs, name, spy(name, fn))
     cfg = yaml.safe_load(open(Path(__file__).resolve().parents[1] / "params" / "reference.yaml"))
@@ -85,14 +91,16 @@ def main():
     print(f"N = {sim.gas.x.size}, {config.NUMBA_NUM_THREADS} thread(s)")
     print("| pass | flags: ms | all candidates: ms | pairs per row (flags / all) | runs per row | ns per pair "
           "| share of the pass in pairs |\n|---|---|---|---|---|---|---|")
-    for name, pos in flag_arg.items():
-        fn, args, kw = calls[name]
+    for name, pos in runs_arg.items():
+        fn, args, kw, (cstart, cleaf, flags, runs) = calls[name]
         kw = {k: v for k, v in kw.items() if k != "out"}   # new outputs: the state's arrays stay as they are
-        flags = args[pos]
+        x = args[0]
+        with_own = list(args)
+        with_own[pos] = runs
+        args = with_own
         every = np.full_like(flags, BOTH_HALVES)   # every candidate leaf, whole
         with_all = list(args)
-        with_all[pos] = every
-        x, cstart, cleaf = args[0], args[pos - 2], args[pos - 1]
+        with_all[pos] = leaf_runs(cstart, cleaf, every, np.empty((x.size, RUN_WIDTH), np.int32))
         rows = args[pos + (1 if name == "leaf_density" else 3 if name == "leaf_gradient" else 2)]
         rows = np.zeros(0, np.uint8) if rows is None else rows
         halves = name != "leaf_density"   # the density pass sums whole leaves (`passes.leaf_density`)

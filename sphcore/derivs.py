@@ -121,7 +121,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
-        sig_new = timer("leaf_density", leaf_density, x, y, m, h, *nb, need,
+        sig_new = timer("leaf_density", leaf_density, x, y, m, h, nb.runs, need,
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland)
         if full:
             sigma = sig_new
@@ -149,7 +149,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
                      ws.array("need", n, dtype=np.uint8))
     nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
     if own is not None:
-        need = timer("neighbour_rows", neighbour_rows, force_rows, x, y, h, *nb, LEAF,
+        need = timer("neighbour_rows", neighbour_rows, force_rows, x, y, h, *nb[:3], LEAF,
                      ws.array("need_exact", n, dtype=np.uint8))
     if params.mfm is not None:   # the MFM scheme family in place of the SPH gradient and force passes
         return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows,
@@ -164,7 +164,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
         tmat = ws.array("tmat", n, (3,))
         tmat[:] = 0.0
     dsigma, div, vgrad, xsph, n_nb = timer(
-        "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, *nb, want_gradient, visc.xsph, need,
+        "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, nb.runs, want_gradient, visc.xsph, need,
         out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph), wendland=wendland, cmat=cmat, tmat=tmat)
     if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
         zero_unless(need, div)
@@ -181,7 +181,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
     tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
     if force_rows is None:   # the held annuli need no force of their own (`physics/buffers.py`)
         force_rows = rows
-    ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, *nb, visc,
+    ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb.runs, visc,
                          force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n).reshape(5, n)),
                          **force_options(params, gradv, tinv))

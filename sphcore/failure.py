@@ -111,7 +111,7 @@ def term_report(sim, i):
     options = force_options(sim.params, d.gradv, d.tinv)
 
     def alone(pressure, switches):
-        ax, ay, _ = leaf_force(x, y, d.vx, d.vy, m, d.sigma, h, pressure, d.div, d.tau, d.cs, *nb, switches,
+        ax, ay, _ = leaf_force(x, y, d.vx, d.vy, m, d.sigma, h, pressure, d.div, d.tau, d.cs, nb.runs, switches,
                                **{**options, "gradv": options["gradv"] if switches.rav else None,
                                   "pair_nu": options["pair_nu"] if switches.pairwise else None})
         return float(ax[i]), float(ay[i])

@@ -34,11 +34,11 @@ def switches(mg):
 
 def _all_leaf(x, y, vx, vy, m, h, mg):
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sigma = passes.leaf_density(x, y, m, h, *nb)
-    ds, div, vgrad, xsph, n_nb = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
+    sigma = passes.leaf_density(x, y, m, h, nb.runs)
+    ds, div, vgrad, xsph, n_nb = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, nb.runs, True, True)
     tau = shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(mg))
+    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, nb.runs, switches(mg))
     return dict(sigma=sigma, ds=ds, div=div, vgrad=vgrad, xsph=xsph, n_nb=n_nb, ax=ax, ay=ay, vsig=vsig)
 
 
@@ -69,19 +69,19 @@ def test_switched_off_terms_add_nothing():
     rate and divergence do not depend on whether the gradient and XSPH are wanted."""
     x, y, vx, vy, m, h = _particles()
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sigma = passes.leaf_density(x, y, m, h, *nb)
-    wanted = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, True, True)
-    bare = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, *nb, False, False)
+    sigma = passes.leaf_density(x, y, m, h, nb.runs)
+    wanted = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, nb.runs, True, True)
+    bare = passes.leaf_gradient(x, y, vx, vy, m, sigma, h, nb.runs, False, False)
     assert np.array_equal(wanted[0], bare[0]) and np.array_equal(wanted[1], bare[1])
     assert not bare[2].any() and not bare[3].any()        # nothing stored for what is not wanted
     div = wanted[1]
     tau = shear_tensor(wanted[2], 1e-5, sigma)            # a stress that must not enter with shear off
     cs = 0.05 / np.sqrt(np.hypot(x, y))
     off = switches(False)._replace(shear=False, bulk=False)
-    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, off)
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, nb.runs, off)
     start, nbr = neighbour_list(x, y, h)
     rx, ry, _ = reference.force_pass(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, start, nbr, off)
-    on_x = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, *nb, switches(False))[0]
+    on_x = passes.leaf_force(x, y, vx, vy, m, sigma, h, cs * cs * sigma, div, tau, cs, nb.runs, switches(False))[0]
     assert np.max(np.abs(on_x - ax)) > 1e-6 * np.max(np.abs(rx))   # the switches do change the force here
     for a, b in ((ax, rx), (ay, ry)):
         assert np.max(np.abs(a - b)) <= 1e-11 * np.max(np.abs(b))
@@ -124,9 +124,9 @@ def test_reused_candidates_give_bitwise_the_same_sums():
     assert reused[1].size > exact[1].size       # a superset of candidate leaves ...
     exact = leafpass.leaf_neighbours(x, y, h_new, exact)
     reused = leafpass.leaf_neighbours(x, y, h_new, reused)
-    sigma = passes.leaf_density(x, y, m, h_new, *exact)
-    a = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *exact, True, True)
-    b = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, *reused, True, True)
+    sigma = passes.leaf_density(x, y, m, h_new, exact.runs)
+    a = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, exact.runs, True, True)
+    b = passes.leaf_gradient(x, y, vx, vy, m, sigma, h_new, reused.runs, True, True)
     for u, v in zip(a, b):                      # ... but the same pairs in the same order
         assert np.array_equal(u, v)
 
@@ -153,7 +153,7 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
     the full ones there (0 elsewhere)."""
     x, y, vx, vy, m, h = _particles(n=3000, seed=11)
     cand = leafpass.leaf_candidates(x, y, h)
-    cstart, cleaf, flags = leafpass.leaf_neighbours(x, y, h, cand)
+    cstart, cleaf, flags, _ = leafpass.leaf_neighbours(x, y, h, cand)
     n = x.size
     reached = _reached(flags, cstart, cleaf, n)
     whole = _reached(leafpass.leaf_neighbours(x, y, h, cand, halves=False)[2].copy(), cstart, cleaf, n)
@@ -176,6 +176,64 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
         row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
         want = flags[row:row + n_c] if active[i] else np.zeros(n_c, dtype=np.uint8)
         assert np.array_equal(part[row:row + n_c], want)
+
+
+def _run_cover(runs, n):
+    """(n, n) bool: the pairs (i, j) of row i's runs (`leafpass.leaf_runs`)."""
+    cover = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        for k in range(runs[i, 0]):
+            cover[i, runs[i, 1 + 2 * k]:runs[i, 2 + 2 * k]] = True
+    return cover
+
+
+def test_run_table_holds_the_flagged_halves_and_folds_long_rows():
+    """The runs of a row are its flagged halves merged where they follow each other in memory:
+    the same particles, in ascending disjoint ranges, and no two ranges that touch. A row with
+    more runs than a row of the table holds gets the rest folded into its last run, which then
+    ends where the row's last flagged span ends (the particles in between add exactly 0), and
+    rows outside `active` get none."""
+    x, y, vx, vy, m, h = _particles(n=3000, seed=11)
+    cand = leafpass.leaf_candidates(x, y, h)
+    cstart, cleaf, flags, runs = leafpass.leaf_neighbours(x, y, h, cand)
+    n = x.size
+    assert np.array_equal(_run_cover(runs, n), _reached(flags, cstart, cleaf, n))
+    for i in range(n):
+        edges = runs[i, 1:1 + 2 * runs[i, 0]]
+        assert (np.diff(edges[0::2]) > 0).all() and (edges[1::2] > edges[0::2]).all()
+        assert (edges[2::2] > edges[1:-1:2]).all()   # a gap between consecutive runs
+    assert 3 < runs[:, 0].mean() < leafpass.MAX_RUNS
+    # the first half of every other candidate leaf, for 3 h (~9 times the candidates): a run
+    # each, more than a row holds
+    cstart3, cleaf3, flags3, _ = leafpass.leaf_neighbours(x, y, 3 * h, leafpass.leaf_candidates(x, y, 3 * h))
+    alternate = np.zeros_like(flags3)
+    for i in range(n):
+        alternate[_row(cstart3, i):_row(cstart3, i) + _n_c(cstart3, i):2] = 1
+    folded = leafpass.leaf_runs(cstart3, cleaf3, alternate, np.zeros_like(runs))
+    spans = _reached(alternate, cstart3, cleaf3, n)
+    long_rows = [i for i in range(n) if (_n_c(cstart3, i) + 1) // 2 > leafpass.MAX_RUNS]
+    assert len(long_rows) > n // 2
+    cover = _run_cover(folded, n)
+    for i in range(n):
+        assert not (spans[i] & ~cover[i]).any()
+        if i in long_rows:
+            assert folded[i, 0] == leafpass.MAX_RUNS
+            assert folded[i, 2 * leafpass.MAX_RUNS] == np.flatnonzero(spans[i]).max() + 1
+        else:
+            assert np.array_equal(cover[i], spans[i])
+    active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
+    part = leafpass.leaf_runs(cstart, cleaf, flags, np.full_like(runs, -1), active)
+    assert (part[active == 0, 0] == 0).all()
+    assert all(np.array_equal(part[i, :1 + 2 * runs[i, 0]], runs[i, :1 + 2 * runs[i, 0]]) for i in np.flatnonzero(active))
+
+
+def _row(cstart, i):
+    leaf = i // LEAF
+    return LEAF * cstart[leaf] + (i - leaf * LEAF) * _n_c(cstart, i)
+
+
+def _n_c(cstart, i):
+    return cstart[i // LEAF + 1] - cstart[i // LEAF]
 
 
 def test_partial_walk_gives_the_full_walks_lists_for_the_walked_leaves():

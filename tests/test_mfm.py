@@ -27,11 +27,11 @@ def _mfm(x, y, m, h, sigma, vx, vy, cs, nu=0.0, exact=None, central=None):
     """The two MFM passes on a particle set; returns (ax, ay, vsig, grad, alpha, sph_sigma)."""
     from sphcore.mfm.hydro import stress
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    omega, binv, grad, alpha, div, n_nb = mfm_gradient(x, y, vx, vy, sigma, h, *nb, 1.0)
+    omega, binv, grad, alpha, div, n_nb = mfm_gradient(x, y, vx, vy, sigma, h, nb.runs, 1.0)
     tau = stress(grad, nu, sigma, np.empty((x.size, 3))) if nu > 0 else np.zeros((1, 3))
-    ax, ay, vsig = mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, *nb, 0.5, nu > 0,
+    ax, ay, vsig = mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, nb.runs, 0.5, nu > 0,
                              exact=exact, central=central)
-    return ax, ay, vsig, grad, alpha, passes.leaf_density(x, y, m, h, *nb)
+    return ax, ay, vsig, grad, alpha, passes.leaf_density(x, y, m, h, nb.runs)
 
 
 def test_gradients_exact_for_linear_fields_and_unlimited():
@@ -39,17 +39,17 @@ def test_gradients_exact_for_linear_fields_and_unlimited():
     sigma = 1.0 + 0.4 * x - 0.3 * y
     vx, vy = 0.3 * x - 1.1 * y, 0.7 * x - 0.2 * y
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    omega, binv, grad, alpha, div, n_nb = mfm_gradient(x, y, vx, vy, sigma, h, *nb, 1.0)
+    omega, binv, grad, alpha, div, n_nb = mfm_gradient(x, y, vx, vy, sigma, h, nb.runs, 1.0)
     inner = _inner(x, y, 0.15)
     want = np.array([0.4, -0.3, 0.3, -1.1, 0.7, -0.2])
     assert np.max(np.abs(grad[:, inner].T - want)) < 1e-11
     assert np.all(alpha[:, inner] == 1.0)   # a linear field is not limited
     assert np.max(np.abs(div[inner] - 0.1)) < 1e-11
     # the constant field's gradient is exactly 0 (the matrix gradient of a difference)
-    _, _, g0, _, _, _ = mfm_gradient(x, y, 0 * x + 0.5, 0 * x, 0 * x + 2.0, h, *nb, 1.0)
+    _, _, g0, _, _, _ = mfm_gradient(x, y, 0 * x + 0.5, 0 * x, 0 * x + 2.0, h, nb.runs, 1.0)
     assert np.max(np.abs(g0)) == 0.0
     # omega is the number density: Sigma = m omega for equal masses
-    assert np.allclose(m * omega, passes.leaf_density(x, y, m, h, *nb), rtol=1e-12)
+    assert np.allclose(m * omega, passes.leaf_density(x, y, m, h, nb.runs), rtol=1e-12)
 
 
 def test_slope_limiter_at_an_extremum():
@@ -59,7 +59,7 @@ def test_slope_limiter_at_an_extremum():
     k = np.argmin((x - 0.5) ** 2 + (y - 0.5) ** 2 + 0.0 * x)
     sigma[k] += 0.01   # a strict maximum
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    _, _, grad, alpha, _, _ = mfm_gradient(x, y, 0 * x, 0 * x, sigma, h, *nb, 1.0)
+    _, _, grad, alpha, _, _ = mfm_gradient(x, y, 0 * x, 0 * x, sigma, h, nb.runs, 1.0)
     assert alpha[0, k] == 0.0 or np.hypot(grad[0, k], grad[1, k]) == 0.0
 
 
@@ -79,9 +79,9 @@ def test_constant_state_force_against_sph(jitter):
     x, y, m, h = _lattice(n_side=50, jitter=jitter)
     n = x.size
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb)
+    sig = passes.leaf_density(x, y, m, h, nb.runs)
     z, one = np.zeros(n), np.ones(n)
-    ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, one, z, np.zeros((1, 3)), one, *nb, OFF)
+    ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, one, z, np.zeros((1, 3)), one, nb.runs, OFF)
     s0 = float(np.median(sig))
     bx, by, _, _, _, _ = _mfm(x, y, m, h, np.full(n, s0), z, z, one)   # p = c^2 Sigma = s0
     inner = _inner(x, y, 4.5 * h[0])

@@ -45,11 +45,11 @@ def test_wendland_c4_normalised_and_derivative():
 def test_wendland_leaf_passes_match_list_passes():
     x, y, vx, vy, m, h = _particles()
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb, wendland=True)
-    ds, div, vgrad, xsph, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, *nb, True, True, wendland=True)
+    sig = passes.leaf_density(x, y, m, h, nb.runs, wendland=True)
+    ds, div, vgrad, xsph, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, nb.runs, True, True, wendland=True)
     tau = shear_tensor(vgrad, 1e-5, sig)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, cs * cs * sig, div, tau, cs, *nb, REFERENCE,
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, cs * cs * sig, div, tau, cs, nb.runs, REFERENCE,
                                   wendland=True)
     start, nbr = neighbour_list(x, y, h)
     sig2 = reference.density_sum(x, y, m, h, start, nbr, 1)
@@ -60,7 +60,7 @@ def test_wendland_leaf_passes_match_list_passes():
     for a, b in ((sig, sig2), (ds, ds2), (div, div2), (vgrad, vgrad2), (xsph, xsph2), (ax, ax2), (ay, ay2)):
         assert np.max(np.abs(a - b)) <= 1e-11 * np.max(np.abs(b))
     # and it differs from M4 (the switch does something)
-    assert np.max(np.abs(sig - passes.leaf_density(x, y, m, h, *nb))) > 1e-3 * np.max(sig)
+    assert np.max(np.abs(sig - passes.leaf_density(x, y, m, h, nb.runs))) > 1e-3 * np.max(sig)
 
 
 def _lattice(n_side=40, jitter=0.0, seed=1):
@@ -77,14 +77,14 @@ def _lattice(n_side=40, jitter=0.0, seed=1):
 
 def _rav_accel(x, y, vx, vy, m, h, limiter=1):
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb)
+    sig = passes.leaf_density(x, y, m, h, nb.runs)
     cmat = np.zeros((x.size, 3))
-    _, div, vgrad, _, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, *nb, True, False, cmat=cmat)
+    _, div, vgrad, _, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, nb.runs, True, False, cmat=cmat)
     gradv = passes.corrected_gradient(vgrad, cmat)
     cs = np.full(x.size, 1.0)
     zero = np.zeros(x.size)
     tau = np.zeros((1, 3))
-    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sig, h, zero, div, tau, cs, *nb,
+    ax, ay, vsig = passes.leaf_force(x, y, vx, vy, m, sig, h, zero, div, tau, cs, nb.runs,
                                      OFF._replace(rav=True, rav_limiter=limiter), gradv=gradv)
     return ax, ay, gradv, sig
 
@@ -101,9 +101,9 @@ def test_rav_zero_for_linear_flow_and_exact_gradient(limiter):
     assert np.max(np.hypot(ax, ay)[inner]) < 1e-8
     # the standard MG viscosity is not zero for the same flow (it sees the shear)
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb)
+    sig = passes.leaf_density(x, y, m, h, nb.runs)
     z = np.zeros(x.size)
-    axm, aym, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), *nb,
+    axm, aym, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), nb.runs,
                                     OFF._replace(mg=True, mg_alpha=1.0, mg_beta=2.0))
     assert np.max(np.hypot(axm, aym)[inner]) > 1e-2
 
@@ -137,11 +137,11 @@ def test_pairwise_viscosity_is_nu_laplacian():
     """dv/dt = nu lap v for v_x = a y^2 (lap v_x = 2 a), and central: momentum, L conserved."""
     x, y, m, h = _lattice(n_side=60)
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb)
+    sig = passes.leaf_density(x, y, m, h, nb.runs)
     a, nu = 0.7, 1e-3
     vx, vy = a * (y - 0.5) ** 2, np.zeros(x.size)
     z = np.zeros(x.size)
-    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), *nb,
+    ax, ay, _ = passes.leaf_force(x, y, vx, vy, m, sig, h, z, z, np.zeros((1, 3)), np.ones(x.size), nb.runs,
                                   OFF._replace(pairwise=True), pair_nu=nu)
     inner = (x > 0.2) & (x < 0.8) & (y > 0.2) & (y < 0.8)
     assert abs(np.median(ax[inner]) / (2 * a * nu) - 1.0) < 0.03
@@ -177,13 +177,13 @@ def test_quiet_scheme_restarts_exactly(individual):
 
 def _iad_accel(x, y, m, h, pressure, iad):
     nb = leafpass.leaf_neighbours(x, y, h, leafpass.leaf_candidates(x, y, h))
-    sig = passes.leaf_density(x, y, m, h, *nb)
+    sig = passes.leaf_density(x, y, m, h, nb.runs)
     tmat = np.zeros((x.size, 3))
     z = np.zeros(x.size)
-    _, div, _, _, _ = passes.leaf_gradient(x, y, z, z, m, sig, h, *nb, False, False, tmat=tmat)
+    _, div, _, _, _ = passes.leaf_gradient(x, y, z, z, m, sig, h, nb.runs, False, False, tmat=tmat)
     p = pressure(x, y) * np.ones(x.size)
     tinv = passes.inverse_moments(tmat) if iad else None
-    ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, p, div, np.zeros((1, 3)), np.ones(x.size), *nb, OFF,
+    ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, p, div, np.zeros((1, 3)), np.ones(x.size), nb.runs, OFF,
                                   tinv=tinv)
     return ax, ay, sig
 

@@ -45,7 +45,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
     grads = (ws.array("mfm_omega", n), ws.array("mfm_binv", 3 * n).reshape(3, n),
              ws.array("mfm_grad", N_GRAD * n).reshape(N_GRAD, n), ws.array("mfm_alpha", N_LIM * n).reshape(N_LIM, n),
              ws.array("div", n), ws.array("n_nb", n, dtype=np.int32))
-    omega, binv, grad, alpha, div, n_nb = timer("mfm_gradient", mfm_gradient, x, y, vx, vy, sigma, h, *nb,
+    omega, binv, grad, alpha, div, n_nb = timer("mfm_gradient", mfm_gradient, x, y, vx, vy, sigma, h, nb.runs,
                                                 mp.slope_beta, need, out=grads, wendland=wendland)
     if need is not None:
         div[need == 0] = 0.0
@@ -55,7 +55,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
         timer("stress", stress, grad, params.nu, sigma, tau)
     else:
         tau[:] = 0.0
-    ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, *nb,
+    ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, nb.runs,
                             mp.pair_overshoot, want_shear, force_rows,
                             out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
                             wendland=wendland, exact=True if mp.exact else None,

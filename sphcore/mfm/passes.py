@@ -1,8 +1,8 @@
 """The MFM leaf passes: matrix gradients with slope limiters, and the face fluxes.
 
-Same leaf structure, neighbour flags and determinism as the SPH passes (`sph/passes.py`,
-`sph/leafpass.py`): row i sums over the particles of its flagged candidate leaves in a fixed
-order, written by one thread. The kernel of a pair is the SPH passes' symmetrised one,
+Same leaf structure, neighbour flags, run table and determinism as the SPH passes
+(`sph/passes.py`, `sph/leafpass.py`): row i sums over the particles of its runs (its flagged
+candidate half leaves, `leafpass.leaf_runs`) in a fixed order, written by one thread. The kernel of a pair is the SPH passes' symmetrised one,
 W_ij = W(|x_i - x_j|, h_ij), h_ij = (h_i + h_j)/2 (M4, or Wendland C4 with wendland=True), so
 the neighbour sets {j : r_ij < h_i + h_j} are those of the SPH passes. (Hopkins 2015 evaluates
 psi_j(x_i) with h_i; with the symmetric kernel the faces keep every property below.)
@@ -30,8 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM, bits_f64, f64_bits, flagged_span
-from ..sph.neighbours import LEAF
+from ..sph.leafpass import FM, bits_f64, f64_bits
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
@@ -66,7 +65,7 @@ def slope_limit(grad_norm, dmax, dmin, r_face, beta):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None, out=None, wendland=None):
+def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wendland=None):
     """Per row i: omega_i, B_i = S_i^{-1} / omega_i, the least-squares gradients of Sigma, v_x,
     v_y (module docstring), their slope limiters (`slope_limit` with beta), the divergence
     tr grad v and the neighbour count (pairs with r_ij < h_i + h_j, i excluded).
@@ -75,7 +74,6 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
     `N_LIM`, div (n), n_nb (n) int32), used instead of new arrays; with `active` (uint8) only
     its rows are evaluated, the others are 0 (binv, grad, alpha) or left as they were."""
     n = x.size
-    n_leaf = cstart.size - 1
     if out is None:
         omega = np.zeros(n)
         binv = np.zeros((3, n))
@@ -89,120 +87,100 @@ def mfm_gradient(x, y, vx, vy, sigma, h, cstart, cleaf, flags, beta, active=None
             binv[:] = 0.0
             grad[:] = 0.0
             alpha[:] = 0.0
-    for leaf in prange(n_leaf):
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            if active is not None and active[i] == 0:
-                continue
-            xi = x[i]
-            yi = y[i]
-            hi = h[i]
-            si = sigma[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            om = 0.0
-            sxx = 0.0
-            sxy = 0.0
-            syy = 0.0
-            gs0 = 0.0
-            gs1 = 0.0
-            gx0 = 0.0
-            gx1 = 0.0
-            gy0 = 0.0
-            gy1 = 0.0
-            # the neighbours' ranges as maxima of non-negative floats, kept as integer bits
-            # (`leafpass.f64_bits`: exact, and the loop vectorises): max(0, q_j - q_i) and
-            # max(0, q_i - q_j) over the kernel's neighbours
-            smax = 0
-            smin = 0
-            uxmax = 0
-            uxmin = 0
-            uymax = 0
-            uymin = 0
-            r2max = 0
-            cnt = 0
-            run0 = 0
-            run1 = 0
-            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
-            s1 = 0
-            c0 = cstart[leaf]
-            c_end = cstart[leaf + 1]
-            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
-            for c in range(c0, c_end + 1):
-                other = 0
-                if c < c_end:
-                    other = cleaf[c]
-                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
-                    if f == 0:
-                        continue
-                    s0, s1 = flagged_span(other, f, n)
-                    if s0 == run1 and run1 > run0:
-                        run1 = s1
-                        continue
-                j0 = max(run0, 0)
-                nj = max(run1 - j0, 0)
-                for jj in range(nj):
-                    j = j0 + jj
-                    dx = x[j] - xi
-                    dy = y[j] - yi
-                    r2 = dx * dx + dy * dy
-                    sh = hi + h[j]
-                    w = pair_kernel(math.sqrt(r2), sh, wendland)
-                    inside = r2 < sh * sh
-                    om += w
-                    sxx += w * dx * dx
-                    sxy += w * dx * dy
-                    syy += w * dy * dy
-                    ds = sigma[j] - si
-                    dux = vx[j] - vxi
-                    duy = vy[j] - vyi
-                    gs0 += w * ds * dx
-                    gs1 += w * ds * dy
-                    gx0 += w * dux * dx
-                    gx1 += w * dux * dy
-                    gy0 += w * duy * dx
-                    gy1 += w * duy * dy
-                    smax = max(smax, f64_bits(max(ds, 0.0) if inside else 0.0))
-                    smin = max(smin, f64_bits(max(-ds, 0.0) if inside else 0.0))
-                    uxmax = max(uxmax, f64_bits(max(dux, 0.0) if inside else 0.0))
-                    uxmin = max(uxmin, f64_bits(max(-dux, 0.0) if inside else 0.0))
-                    uymax = max(uymax, f64_bits(max(duy, 0.0) if inside else 0.0))
-                    uymin = max(uymin, f64_bits(max(-duy, 0.0) if inside else 0.0))
-                    r2max = max(r2max, f64_bits(r2 if inside else 0.0))
-                    cnt += 1 if inside else 0
-                run0 = s0
-                run1 = s1 if c < c_end else run0
-            det = sxx * syy - sxy * sxy
-            tr = sxx + syy
-            if det > 0.25e-3 * tr * tr:
-                ixx = syy / det
-                ixy = -sxy / det
-                iyy = sxx / det
-            else:
-                ixx = 2.0 / tr if tr > 0.0 else 0.0
-                ixy = 0.0
-                iyy = ixx
-            omega[i] = om
-            binv[0, i] = ixx / om
-            binv[1, i] = ixy / om
-            binv[2, i] = iyy / om
-            g0 = ixx * gs0 + ixy * gs1
-            g1 = ixy * gs0 + iyy * gs1
-            g2 = ixx * gx0 + ixy * gx1
-            g3 = ixy * gx0 + iyy * gx1
-            g4 = ixx * gy0 + ixy * gy1
-            g5 = ixy * gy0 + iyy * gy1
-            grad[0, i] = g0
-            grad[1, i] = g1
-            grad[2, i] = g2
-            grad[3, i] = g3
-            grad[4, i] = g4
-            grad[5, i] = g5
-            r_face = 0.5 * math.sqrt(bits_f64(r2max))
-            alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), bits_f64(smax), -bits_f64(smin), r_face, beta)
-            alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), bits_f64(uxmax), -bits_f64(uxmin), r_face, beta)
-            alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), bits_f64(uymax), -bits_f64(uymin), r_face, beta)
-            div[i] = g2 + g5
-            n_nb[i] = cnt - 1
+    for i in prange(n):
+        if active is not None and active[i] == 0:
+            continue
+        xi = x[i]
+        yi = y[i]
+        hi = h[i]
+        si = sigma[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        om = 0.0
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        gs0 = 0.0
+        gs1 = 0.0
+        gx0 = 0.0
+        gx1 = 0.0
+        gy0 = 0.0
+        gy1 = 0.0
+        # the neighbours' ranges as maxima of non-negative floats, kept as integer bits
+        # (`leafpass.f64_bits`: exact, and the loop vectorises): max(0, q_j - q_i) and
+        # max(0, q_i - q_j) over the kernel's neighbours
+        smax = 0
+        smin = 0
+        uxmax = 0
+        uxmin = 0
+        uymax = 0
+        uymin = 0
+        r2max = 0
+        cnt = 0
+        for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
+            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads
+            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            for jj in range(nj):
+                j = j0 + jj
+                dx = x[j] - xi
+                dy = y[j] - yi
+                r2 = dx * dx + dy * dy
+                sh = hi + h[j]
+                w = pair_kernel(math.sqrt(r2), sh, wendland)
+                inside = r2 < sh * sh
+                om += w
+                sxx += w * dx * dx
+                sxy += w * dx * dy
+                syy += w * dy * dy
+                ds = sigma[j] - si
+                dux = vx[j] - vxi
+                duy = vy[j] - vyi
+                gs0 += w * ds * dx
+                gs1 += w * ds * dy
+                gx0 += w * dux * dx
+                gx1 += w * dux * dy
+                gy0 += w * duy * dx
+                gy1 += w * duy * dy
+                smax = max(smax, f64_bits(max(ds, 0.0) if inside else 0.0))
+                smin = max(smin, f64_bits(max(-ds, 0.0) if inside else 0.0))
+                uxmax = max(uxmax, f64_bits(max(dux, 0.0) if inside else 0.0))
+                uxmin = max(uxmin, f64_bits(max(-dux, 0.0) if inside else 0.0))
+                uymax = max(uymax, f64_bits(max(duy, 0.0) if inside else 0.0))
+                uymin = max(uymin, f64_bits(max(-duy, 0.0) if inside else 0.0))
+                r2max = max(r2max, f64_bits(r2 if inside else 0.0))
+                cnt += 1 if inside else 0
+        det = sxx * syy - sxy * sxy
+        tr = sxx + syy
+        if det > 0.25e-3 * tr * tr:
+            ixx = syy / det
+            ixy = -sxy / det
+            iyy = sxx / det
+        else:
+            ixx = 2.0 / tr if tr > 0.0 else 0.0
+            ixy = 0.0
+            iyy = ixx
+        omega[i] = om
+        binv[0, i] = ixx / om
+        binv[1, i] = ixy / om
+        binv[2, i] = iyy / om
+        g0 = ixx * gs0 + ixy * gs1
+        g1 = ixy * gs0 + iyy * gs1
+        g2 = ixx * gx0 + ixy * gx1
+        g3 = ixy * gx0 + iyy * gx1
+        g4 = ixx * gy0 + ixy * gy1
+        g5 = ixy * gy0 + iyy * gy1
+        grad[0, i] = g0
+        grad[1, i] = g1
+        grad[2, i] = g2
+        grad[3, i] = g3
+        grad[4, i] = g4
+        grad[5, i] = g5
+        r_face = 0.5 * math.sqrt(bits_f64(r2max))
+        alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), bits_f64(smax), -bits_f64(smin), r_face, beta)
+        alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), bits_f64(uxmax), -bits_f64(uxmin), r_face, beta)
+        alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), bits_f64(uymax), -bits_f64(uymin), r_face, beta)
+        div[i] = g2 + g5
+        n_nb[i] = cnt - 1
     return omega, binv, grad, alpha, div, n_nb
 
 
@@ -218,7 +196,7 @@ def pair_limit(q_face, qi, qj, overshoot):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cleaf, flags, overshoot,
+def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot,
               want_shear, active=None, out=None, wendland=None, exact=None, central=None):
     """Hydrodynamic acceleration of the MFM faces and the signal velocity.
 
@@ -252,7 +230,6 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
     Flebbe's stress is not), at the price of the faces' linear consistency (the reconstruction
     keeps its matrix gradients)."""
     n = x.size
-    n_leaf = cstart.size - 1
     if out is None:
         ax = np.zeros(n)
         ay = np.zeros(n)
@@ -271,105 +248,85 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, cstart, cle
         tx[i] = tau[i, 0] if want_shear else 0.0
         txy[i] = tau[i, 1] if want_shear else 0.0
         ty[i] = tau[i, 2] if want_shear else 0.0
-    for leaf in prange(n_leaf):
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            if active is not None and active[i] == 0:
-                continue
-            xi = x[i]
-            yi = y[i]
-            hi = h[i]
-            si = sigma[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            c2i = cs[i] * cs[i]
-            bi0 = binv[0, i]
-            bi1 = binv[1, i]
-            bi2 = binv[2, i]
-            gi0 = lgrad[0, i]
-            gi1 = lgrad[1, i]
-            gi2 = lgrad[2, i]
-            gi3 = lgrad[3, i]
-            gi4 = lgrad[4, i]
-            gi5 = lgrad[5, i]
-            ti0 = tx[i]
-            ti1 = txy[i]
-            ti2 = ty[i]
-            fx = 0.0
-            fy = 0.0
-            vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
-            run0 = 0
-            run1 = 0
-            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
-            s1 = 0
-            c0 = cstart[leaf]
-            c_end = cstart[leaf + 1]
-            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0
-            for c in range(c0, c_end + 1):
-                other = 0
-                if c < c_end:
-                    other = cleaf[c]
-                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
-                    if f == 0:
-                        continue
-                    s0, s1 = flagged_span(other, f, n)
-                    if s0 == run1 and run1 > run0:
-                        run1 = s1
-                        continue
-                j0 = max(run0, 0)
-                nj = max(run1 - j0, 0)
-                for jj in range(nj):
-                    j = j0 + jj
-                    dx = x[j] - xi
-                    dy = y[j] - yi
-                    r2 = dx * dx + dy * dy
-                    r = math.sqrt(r2)
-                    sh = hi + h[j]
-                    w = pair_kernel(r, sh, wendland)
-                    inside = (r2 < sh * sh) & (r2 > 0.0)
-                    a_x = w * ((bi0 + binv[0, j]) * dx + (bi1 + binv[1, j]) * dy)
-                    a_y = w * ((bi1 + binv[1, j]) * dx + (bi2 + binv[2, j]) * dy)
-                    if central is not None:   # (A . e) e = (A . d) d / r^2
-                        proj = (a_x * dx + a_y * dy) / max(r2, 1e-300)
-                        a_x = proj * dx
-                        a_y = proj * dy
-                    a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
-                    nx = a_x / a_n
-                    ny = a_y / a_n
-                    # reconstruction to the midpoint: x_ij - x_i = d, x_ij - x_j = -d
-                    hx = 0.5 * dx
-                    hy = 0.5 * dy
-                    sj = sigma[j]
-                    vxj = vx[j]
-                    vyj = vy[j]
-                    s_floor = 0.5 * min(si, sj)
-                    s_l = max(pair_limit(si + (gi0 * hx + gi1 * hy), si, sj, overshoot), s_floor)
-                    s_r = max(pair_limit(sj - (lgrad[0, j] * hx + lgrad[1, j] * hy), sj, si, overshoot), s_floor)
-                    vx_l = pair_limit(vxi + (gi2 * hx + gi3 * hy), vxi, vxj, overshoot)
-                    vy_l = pair_limit(vyi + (gi4 * hx + gi5 * hy), vyi, vyj, overshoot)
-                    vx_r = pair_limit(vxj - (lgrad[2, j] * hx + lgrad[3, j] * hy), vxj, vxi, overshoot)
-                    vy_r = pair_limit(vyj - (lgrad[4, j] * hx + lgrad[5, j] * hy), vyj, vyi, overshoot)
-                    u_l = vx_l * nx + vy_l * ny
-                    u_r = vx_r * nx + vy_r * ny
-                    c2 = 0.5 * (c2i + cs[j] * cs[j])
-                    c_f = math.sqrt(c2)
-                    if exact is None:
-                        s_star = hllc_star(s_l, u_l, s_r, u_r, c_f)
-                    else:
-                        s_star = isothermal_star(s_l, u_l, s_r, u_r, c_f)[0] if inside else 0.0
-                    p_star = c2 * s_star
-                    fx -= p_star * a_x
-                    fy -= p_star * a_y
-                    if want_shear:
-                        t0 = 0.5 * (ti0 + tx[j])
-                        t1 = 0.5 * (ti1 + txy[j])
-                        t2 = 0.5 * (ti2 + ty[j])
-                        fx += t0 * a_x + t1 * a_y
-                        fy += t1 * a_x + t2 * a_y
-                    approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
-                    vmax = max(vmax, f64_bits(c_f + max(approach, 0.0) if inside else 0.0))
-                run0 = s0
-                run1 = s1 if c < c_end else run0
-            ax[i] = fx / m[i]
-            ay[i] = fy / m[i]
-            vsig[i] = bits_f64(vmax)
+    for i in prange(n):
+        if active is not None and active[i] == 0:
+            continue
+        xi = x[i]
+        yi = y[i]
+        hi = h[i]
+        si = sigma[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        c2i = cs[i] * cs[i]
+        bi0 = binv[0, i]
+        bi1 = binv[1, i]
+        bi2 = binv[2, i]
+        gi0 = lgrad[0, i]
+        gi1 = lgrad[1, i]
+        gi2 = lgrad[2, i]
+        gi3 = lgrad[3, i]
+        gi4 = lgrad[4, i]
+        gi5 = lgrad[5, i]
+        ti0 = tx[i]
+        ti1 = txy[i]
+        ti2 = ty[i]
+        fx = 0.0
+        fy = 0.0
+        vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
+        for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
+            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads
+            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            for jj in range(nj):
+                j = j0 + jj
+                dx = x[j] - xi
+                dy = y[j] - yi
+                r2 = dx * dx + dy * dy
+                r = math.sqrt(r2)
+                sh = hi + h[j]
+                w = pair_kernel(r, sh, wendland)
+                inside = (r2 < sh * sh) & (r2 > 0.0)
+                a_x = w * ((bi0 + binv[0, j]) * dx + (bi1 + binv[1, j]) * dy)
+                a_y = w * ((bi1 + binv[1, j]) * dx + (bi2 + binv[2, j]) * dy)
+                if central is not None:   # (A . e) e = (A . d) d / r^2
+                    proj = (a_x * dx + a_y * dy) / max(r2, 1e-300)
+                    a_x = proj * dx
+                    a_y = proj * dy
+                a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
+                nx = a_x / a_n
+                ny = a_y / a_n
+                # reconstruction to the midpoint: x_ij - x_i = d, x_ij - x_j = -d
+                hx = 0.5 * dx
+                hy = 0.5 * dy
+                sj = sigma[j]
+                vxj = vx[j]
+                vyj = vy[j]
+                s_floor = 0.5 * min(si, sj)
+                s_l = max(pair_limit(si + (gi0 * hx + gi1 * hy), si, sj, overshoot), s_floor)
+                s_r = max(pair_limit(sj - (lgrad[0, j] * hx + lgrad[1, j] * hy), sj, si, overshoot), s_floor)
+                vx_l = pair_limit(vxi + (gi2 * hx + gi3 * hy), vxi, vxj, overshoot)
+                vy_l = pair_limit(vyi + (gi4 * hx + gi5 * hy), vyi, vyj, overshoot)
+                vx_r = pair_limit(vxj - (lgrad[2, j] * hx + lgrad[3, j] * hy), vxj, vxi, overshoot)
+                vy_r = pair_limit(vyj - (lgrad[4, j] * hx + lgrad[5, j] * hy), vyj, vyi, overshoot)
+                u_l = vx_l * nx + vy_l * ny
+                u_r = vx_r * nx + vy_r * ny
+                c2 = 0.5 * (c2i + cs[j] * cs[j])
+                c_f = math.sqrt(c2)
+                if exact is None:
+                    s_star = hllc_star(s_l, u_l, s_r, u_r, c_f)
+                else:
+                    s_star = isothermal_star(s_l, u_l, s_r, u_r, c_f)[0] if inside else 0.0
+                p_star = c2 * s_star
+                fx -= p_star * a_x
+                fy -= p_star * a_y
+                if want_shear:
+                    t0 = 0.5 * (ti0 + tx[j])
+                    t1 = 0.5 * (ti1 + txy[j])
+                    t2 = 0.5 * (ti2 + ty[j])
+                    fx += t0 * a_x + t1 * a_y
+                    fy += t1 * a_x + t2 * a_y
+                approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
+                vmax = max(vmax, f64_bits(c_f + max(approach, 0.0) if inside else 0.0))
+        ax[i] = fx / m[i]
+        ay[i] = fy / m[i]
+        vsig[i] = bits_f64(vmax)
     return ax, ay, vsig

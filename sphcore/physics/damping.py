@@ -18,6 +18,27 @@ import numpy as np
 from numba import njit, prange
 
 
+@njit(inline="always", cache=True)
+def table_value(r, tab_r, tab_v):
+    """Linear interpolation of the table at tab_r[0] <= r <= tab_r[-1], the same arithmetic as
+    numpy's `np.interp` (which, called with a scalar in compiled code, allocates three arrays
+    per call): bisection for the last tab_r[k] <= r, then the slope of [k, k + 1]."""
+    lo = 0
+    hi = tab_r.size - 1
+    if r >= tab_r[hi]:
+        return tab_v[hi]
+    while hi - lo > 1:   # tab_r[lo] <= r < tab_r[hi]
+        mid = (lo + hi) // 2
+        if tab_r[mid] <= r:
+            lo = mid
+        else:
+            hi = mid
+    if tab_r[lo] == r:
+        return tab_v[lo]
+    slope = (tab_v[lo + 1] - tab_v[lo]) / (tab_r[lo + 1] - tab_r[lo])
+    return slope * (r - tab_r[lo]) + tab_v[lo]
+
+
 @njit(parallel=True, cache=True)
 def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time):
     """Wave-damping zones (module docstring), in place on vx, vy. tab_r, tab_v: the target
@@ -52,7 +73,7 @@ def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, ta
         elif r > tab_r[-1]:
             vp0 = tab_v[-1] * math.sqrt(tab_r[-1] / r)
         else:
-            vp0 = np.interp(r, tab_r, tab_v)
+            vp0 = table_value(r, tab_r, tab_v)
         vr = vr * f
         vp = vp0 + (vp - vp0) * f
         vx[i] = (vr * dx - vp * dy) / r

@@ -12,6 +12,9 @@ particles of them, a particle's sums visit. No neighbour list is built:
     gradient and force passes test nothing. The halves cut the pairs of those two passes by a
     fifth (212.8 -> 167.1 per particle on the reference disc) for one more run per particle;
     the density pass, whose wider vector loop prefers long runs, takes whole leaves;
+  - `leaf_runs` turns each particle's flags into its runs: the particle ranges [s0, s1) of
+    flagged leaves (halves) that follow each other in memory, which the pair passes loop over
+    (a contiguous, vectorised loop per run) without walking the flags again;
   - individual timesteps walk only the leaves near active particles (`active_leaves`,
     `walked_leaves`).
 
@@ -22,6 +25,7 @@ they differ from the scalar `reference.py` sums in the last bits but are bitwise
 the same compiled code (restarts reproduce uninterrupted runs exactly).
 """
 import math
+from typing import NamedTuple
 
 import numpy as np
 from llvmlite import ir
@@ -36,6 +40,9 @@ FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate ma
 CHUNK = 4                               # leaves per parallel work item
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
 KEEP = 128                              # candidate leaves per leaf kept from the counting walk
+RUN_WIDTH = 32                          # int32 per row of the run table (`leaf_runs`): a power of 2
+RUN_MASK = RUN_WIDTH - 1
+MAX_RUNS = (RUN_WIDTH - 2) // 2         # runs kept per row: the count, (s0, s1) per run, one spare
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
 
 
@@ -224,6 +231,75 @@ def flagged_span(other, flag, n):
     return s0, s1
 
 
+@njit(cache=True)
+def _folded_runs(flags, cands, out, n):
+    """The runs of one row (flags and candidate leaves of its leaf) into out, with the spans
+    beyond MAX_RUNS runs folded into the last run (`leaf_runs`; candidates ascend)."""
+    count = 0
+    end = -1
+    for k in range(flags.size):
+        f = np.int64(flags[k])
+        if f == 0:
+            continue
+        s0, s1 = flagged_span(cands[k], f, n)
+        if s0 != end and count < MAX_RUNS:
+            out[1 + 2 * count] = s0
+            count += 1
+        end = s1   # a continued run, a new one, or (beyond MAX_RUNS) the last one extended
+        out[2 * count] = end
+    out[0] = count
+
+
+@njit(inline="always", cache=True)
+def row_runs(fl, cands, out, n):
+    """The runs of one row into out (a row of the run table, `leaf_runs`) from its flags fl and
+    its leaf's candidate leaves. Without branches for a row of at most MAX_RUNS runs: the slots
+    are written modulo RUN_WIDTH, and a row that overflows is rebuilt by `_folded_runs`; the
+    spans as in `flagged_span`, with the last leaf's end clipped to n once."""
+    count = 0
+    end = -1   # end of the current run
+    for k in range(fl.size):
+        f = np.int64(fl[k])
+        s0 = cands[k] * LEAF + (1 - (f & 1)) * HALF
+        s1 = cands[k] * LEAF + HALF + (f >> 1) * HALF
+        on = f != 0
+        out[(1 + 2 * count) & RUN_MASK] = s0   # kept only if a run starts here
+        count += 1 if on & (s0 != end) else 0
+        end = s1 if on else end
+        out[(2 * count) & RUN_MASK] = end   # count 0: slot 0, overwritten by the count below
+    if count > MAX_RUNS:
+        _folded_runs(fl, cands, out, n)
+    else:
+        out[2 * count] = min(end, n)
+        out[0] = count
+
+
+@njit(parallel=True, cache=True)
+def leaf_runs(cstart, cleaf, flags, runs, active=None):
+    """The run table of flags (`leaf_masks` builds it with the flags; this builds it for any
+    flags, e.g. those of a benchmark): each row's flagged candidate leaves (halves) that follow
+    each other in memory merged into runs of particles, in candidate order,
+        runs[i, 0] = r (the number of runs),  runs[i, 1 + 2 k], runs[i, 2 + 2 k] = [s0, s1) of run k.
+    The pair passes loop over these ranges instead of walking the flags: the walk's
+    unpredictable branches, once per row in every pass, cost a fifth of the force pass. runs:
+    int32 (n, RUN_WIDTH). A row of more than MAX_RUNS runs has its further spans folded into its
+    last run (which then ends where the last flagged span ends): the candidates ascend in memory
+    (`leaf_candidates`), and the particles in between lie outside the support, where they add
+    exactly 0 to the branch-free sums. Rows with active[i] == 0 get r = 0."""
+    n = runs.shape[0]
+    n_leaf = cstart.size - 1
+    for leaf in prange(n_leaf):
+        c0 = cstart[leaf]
+        n_c = cstart[leaf + 1] - c0
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if active is not None and active[i] == 0:
+                runs[i, 0] = 0
+                continue
+            row = LEAF * c0 + (i - leaf * LEAF) * n_c   # flags of i (`leaf_masks`)
+            row_runs(flags[row:row + n_c], cleaf[c0:c0 + n_c], runs[i], n)
+    return runs
+
+
 @njit(inline="always", cache=True)
 def box_reached(cbox, f0, k, xi, yi, hi):
     """Does the box in rows f0 ... f0 + 4 of column k of cbox (x min, x max, y min, y max,
@@ -246,7 +322,7 @@ def half_boxes(x, y, h, out):
 
 
 @njit(parallel=True, cache=True)
-def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=None):
+def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, active=None):
     """Which candidate leaves, or halves of them, each particle reaches. For particle i of leaf L
     (n_L candidates) and its candidate k, leaf K = cleaf[cstart[L] + k], the byte
     flags[LEAF cstart[L] + (i - LEAF L) n_L + k] has bit s (s = 0, 1) set when the particles
@@ -257,7 +333,9 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=Non
     Box distance with exact boxes and h. The test is made once per particle and candidate
     (vectorised over the leaf's candidates, whose boxes are copied together first) and shared by
     the passes that use the same h (`leaf_neighbours`); rows with active[i] == 0 are 0. Size:
-    LEAF bytes per candidate entry. Written into flags (uint8, LEAF cstart[n_leaf]), with the
+    LEAF bytes per candidate entry. With each row's flags its runs (`row_runs`, the table of
+    `leaf_runs`: int32 (n, RUN_WIDTH), r = 0 for rows not active), from the flags while they are
+    in cache. Written into flags (uint8, LEAF cstart[n_leaf]) and runs, with the
     per-thread box scratch (numba.config.NUMBA_NUM_THREADS, 10, >= `max_candidates`): the thread
     count is read by the caller, at run time (inside compiled and cached code it would be the one
     of the compilation)."""
@@ -283,6 +361,7 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=Non
                         cbox[5 + f, k] = hbox[b + 1, f]
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
                 if active is not None and active[i] == 0:
+                    runs[i, 0] = 0
                     continue
                 xi = x[i]
                 yi = y[i]
@@ -295,16 +374,26 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, active=Non
                     for k in range(n_c):
                         flags[row + k] = ((1 if box_reached(cbox, 0, k, xi, yi, hi) else 0)
                                           | (2 if box_reached(cbox, 5, k, xi, yi, hi) else 0))
-    return flags
+                row_runs(flags[row:row + n_c], cleaf[c0:c0 + n_c], runs[i], n)
+    return flags, runs
+
+
+class Neighbours(NamedTuple):
+    """What `leaf_neighbours` finds for one set of smoothing lengths."""
+    cstart: np.ndarray   # CSR start of each leaf's candidate leaves in cleaf (n_leaf + 1)
+    cleaf: np.ndarray    # the candidate leaves (`leaf_candidates`)
+    flags: np.ndarray    # per particle and candidate: which halves it reaches (`leaf_masks`)
+    runs: np.ndarray     # per particle: the particle ranges its pair sums visit (`leaf_runs`)
 
 
 def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
-    """(cstart, cleaf, flags): the arguments of the passes for smoothing lengths h, from the
-    candidates `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
+    """`Neighbours` (cstart, cleaf, flags, runs) for smoothing lengths h, from the candidates
+    `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
     `reuse_candidates`); active: only those rows (uint8), as in the passes. halves: flags per
     half leaf (`leaf_masks`; fewer pairs in more runs, which pays in the gradient and force
     passes), else per leaf (the density pass, whose longer vector loop prefers longer runs).
-    With a Workspace ws the flags are its buffer (valid until its next `leaf_neighbours`)."""
+    The pair passes take `runs`. With a Workspace ws the flags and runs are its buffers (valid
+    until its next `leaf_neighbours`)."""
     cstart, cleaf, box, p2 = cand
     rows = () if active is None else (active,)
     if ws is None:
@@ -314,4 +403,5 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     flags = ws.array("flags", LEAF * int(cstart[-1]), dtype=np.uint8)
     scratch = ws.array("flags_box", threads * 10 * width).reshape(threads, 10, width)
     hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,))) if halves else None
-    return cstart, cleaf, leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, scratch, *rows)
+    runs = ws.array("runs", x.size, (RUN_WIDTH,), dtype=np.int32)
+    return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, *rows))

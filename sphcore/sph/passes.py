@@ -1,11 +1,11 @@
-"""The production SPH passes: density, gradient and force sums over the leaves that
-`leafpass.leaf_neighbours` flags (gather form, branch-free, vectorised).
+"""The production SPH passes: density, gradient and force sums over the runs of particles
+that `leafpass.leaf_neighbours` finds (gather form, branch-free, vectorised).
 
 Same equations as `reference.py` (docs/physics.md; the docstrings of `reference.gradient_pass`,
 `reference.force_pass` and `reference.density_sum` state them). Every particle i sums over the
 particles of its flagged candidate leaves (the gradient and force passes: of their flagged
 halves, `leafpass.leaf_masks`), where flagged ones that follow each other in memory form one
-contiguous run, with a branch-free M4 kernel,
+contiguous run (the run table `runs`, `leafpass.leaf_runs`), with a branch-free M4 kernel,
     w(q) = 1/4 (2 - q)_+^3 - (1 - q)_+^3,   dw/dq = 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2,
 which is exactly zero for q >= 2: pairs outside the support (and i itself, where r = 0 makes
 grad W = 0) add nothing, so no distance test or list is needed and the loop vectorises (SIMD
@@ -19,8 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
-from .leafpass import FM, TINY, flagged_span
-from .neighbours import LEAF
+from .leafpass import FM, TINY
 
 
 @njit(inline="always", cache=True)
@@ -137,68 +136,51 @@ def inverse_moments(tmat, out=None):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, cstart, cleaf, flags, active=None, out=None, wendland=None):
+def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate); into out if given. wendland: None the M4 kernel, True Wendland C4
     (a compile-time choice: `wendland is None` is resolved by the argument's type, so the M4
-    code is the same as without the option). A flagged candidate leaf is summed whole, whichever
-    of its halves are flagged: the flags of `leaf_neighbours(..., halves=False)` (whole leaves)
-    give the longest runs, which this pass's wider vector loop prefers."""
+    code is the same as without the option). runs: the run table (`leafpass.leaf_runs`) of
+    `leaf_neighbours(..., halves=False)`, whose flagged candidate leaves are summed whole: the
+    longest runs, which this pass's wider vector loop prefers."""
     n = x.size
-    n_leaf = cstart.size - 1
     sigma = np.empty(n) if out is None else out
-    for leaf in prange(n_leaf):
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            if active is not None and active[i] == 0:
-                continue   # individual timesteps: row not evaluated (left unwritten)
-            xi = x[i]
-            yi = y[i]
-            hi = h[i]
-            s = 0.0
-            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
-            run0 = 0
-            run1 = 0
-            c0 = cstart[leaf]
-            c_end = cstart[leaf + 1]
-            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
-            for c in range(c0, c_end + 1):
-                other = 0
-                if c < c_end:
-                    other = cleaf[c]
-                    if flags[row + c] == 0:   # either half flagged: the whole leaf (see the docstring)
-                        continue
-                    if other * LEAF == run1 and run1 > run0:
-                        run1 = min(n, run1 + LEAF)
-                        continue
-                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
-                nj = max(run1 - j0, 0)
-                for jj in range(nj):
-                    j = j0 + jj
-                    dx = xi - x[j]
-                    dy = yi - y[j]
-                    r = math.sqrt(dx * dx + dy * dy)
-                    inv = 2.0 / (hi + h[j])
-                    q = r * inv
-                    if wendland is None:
-                        a = max(2.0 - q, 0.0)
-                        b = max(1.0 - q, 0.0)
-                        s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
-                    else:
-                        s += m[j] * inv * inv * w_c4_shape(q)
-                run0 = other * LEAF
-                run1 = min(n, run0 + LEAF) if c < c_end else run0
-            if wendland is None:
-                sigma[i] = SIGMA_2D * s
-            else:
-                sigma[i] = SIGMA_WC4 * s
+    for i in prange(n):
+        if active is not None and active[i] == 0:
+            continue   # individual timesteps: row not evaluated (left unwritten)
+        xi = x[i]
+        yi = y[i]
+        hi = h[i]
+        s = 0.0
+        for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
+            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
+            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            for jj in range(nj):
+                j = j0 + jj
+                dx = xi - x[j]
+                dy = yi - y[j]
+                r = math.sqrt(dx * dx + dy * dy)
+                inv = 2.0 / (hi + h[j])
+                q = r * inv
+                if wendland is None:
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+                else:
+                    s += m[j] * inv * inv * w_c4_shape(q)
+        if wendland is None:
+            sigma[i] = SIGMA_2D * s
+        else:
+            sigma[i] = SIGMA_WC4 * s
     return sigma
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient, want_xsph, active=None,
+def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active=None,
                   out=None, wendland=None, cmat=None, tmat=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
+    runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), shared with `leaf_force`.
     The quantities of `reference.gradient_pass` (without its density sum): dsigma, div,
     vgrad (n, 2, 2) (if want_gradient), xsph (n, 2) (if want_xsph), n_nb. out = (dsigma, div,
     vgrad, xsph, n_nb, vol): arrays of those shapes (vgrad (1, 2, 2), xsph (1, 2) when not
@@ -217,7 +199,6 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
     stored as xx, xy, yy (the IAD0 pressure force of `leaf_force`).
     """
     n = x.size
-    n_leaf = cstart.size - 1
     if out is None:
         dsigma = np.empty(n)
         div = np.empty(n)
@@ -233,130 +214,110 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, cstart, cleaf, flags, want_gradient
             xsph[:] = 0.0
     for i in prange(n):
         vol[i] = m[i] / sigma[i]
-    for leaf in prange(n_leaf):
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            if active is not None and active[i] == 0:
-                continue   # individual timesteps: row not evaluated (left unwritten)
-            xi = x[i]
-            yi = y[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            hi = h[i]
-            si = sigma[i]
-            drate = 0.0
-            gxx = 0.0
-            gxy = 0.0
-            gyx = 0.0
-            gyy = 0.0
-            cx = 0.0
-            cy = 0.0
-            cnt = 0
-            kxx = 0.0
-            kxy = 0.0
-            kyy = 0.0
-            txx = 0.0
-            txy = 0.0
-            tyy = 0.0
-            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
-            run0 = 0
-            run1 = 0
-            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
-            s1 = 0
-            c0 = cstart[leaf]
-            c_end = cstart[leaf + 1]
-            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
-            for c in range(c0, c_end + 1):
-                other = 0
-                if c < c_end:
-                    other = cleaf[c]
-                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
-                    if f == 0:
-                        continue
-                    s0, s1 = flagged_span(other, f, n)
-                    if s0 == run1 and run1 > run0:
-                        run1 = s1
-                        continue
-                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
-                nj = max(run1 - j0, 0)
-                for jj in range(nj):
-                    j = j0 + jj
-                    dx = xi - x[j]
-                    dy = yi - y[j]
-                    r2 = dx * dx + dy * dy
-                    r = math.sqrt(r2)
-                    sh = hi + h[j]
-                    # one division gives 1/h_ij, 1/r and 1/(S_i + S_j); from r^2, beside the sqrt
-                    rr = max(r, TINY * sh)
-                    r2c = max(r2, (TINY * sh) * (TINY * sh))
-                    ss = si + sigma[j]
-                    d = 1.0 / (sh * r2c * ss)
-                    inv = 2.0 * r2c * ss * d
-                    q = r * inv
-                    if wendland is None:
-                        a = max(2.0 - q, 0.0)
-                        b = max(1.0 - q, 0.0)
-                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
-                    else:
-                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * ss * d * rr)
-                    dvx = vx[j] - vxi
-                    dvy = vy[j] - vyi
-                    mj = m[j]
-                    drate -= (mj * fac) * (dvx * dx + dvy * dy)
-                    cnt += 1 if r2 < sh * sh else 0
-                    # the velocity gradient and the XSPH sums whether wanted or not (stored only when
-                    # wanted): a run-time test inside the pair loop costs more than the sums
-                    vj = vol[j] * fac
-                    gxx += vj * dvx * dx
-                    gxy += vj * dvx * dy
-                    gyx += vj * dvy * dx
-                    gyy += vj * dvy * dy
-                    if cmat is not None:
-                        kxx -= vj * dx * dx
-                        kxy -= vj * dx * dy
-                        kyy -= vj * dy * dy
-                    if wendland is None:
-                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
-                    else:
-                        wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
-                    cx += wx * dvx
-                    cy += wx * dvy
-                    if tmat is not None:
-                        if wendland is None:
-                            wv = vol[j] * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
-                        else:
-                            wv = vol[j] * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
-                        txx += wv * dx * dx
-                        txy += wv * dx * dy
-                        tyy += wv * dy * dy
-                run0 = s0
-                run1 = s1 if c < c_end else run0
-            dsigma[i] = drate
-            div[i] = -drate / si
-            n_nb[i] = cnt - 1
-            if want_gradient:
-                vgrad[i, 0, 0] = gxx
-                vgrad[i, 0, 1] = gxy
-                vgrad[i, 1, 0] = gyx
-                vgrad[i, 1, 1] = gyy
+    for i in prange(n):
+        if active is not None and active[i] == 0:
+            continue   # individual timesteps: row not evaluated (left unwritten)
+        xi = x[i]
+        yi = y[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        hi = h[i]
+        si = sigma[i]
+        drate = 0.0
+        gxx = 0.0
+        gxy = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        cx = 0.0
+        cy = 0.0
+        cnt = 0
+        kxx = 0.0
+        kxy = 0.0
+        kyy = 0.0
+        txx = 0.0
+        txy = 0.0
+        tyy = 0.0
+        for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
+            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
+            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            for jj in range(nj):
+                j = j0 + jj
+                dx = xi - x[j]
+                dy = yi - y[j]
+                r2 = dx * dx + dy * dy
+                r = math.sqrt(r2)
+                sh = hi + h[j]
+                # one division gives 1/h_ij, 1/r and 1/(S_i + S_j); from r^2, beside the sqrt
+                rr = max(r, TINY * sh)
+                r2c = max(r2, (TINY * sh) * (TINY * sh))
+                ss = si + sigma[j]
+                d = 1.0 / (sh * r2c * ss)
+                inv = 2.0 * r2c * ss * d
+                q = r * inv
+                if wendland is None:
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
+                else:
+                    fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * ss * d * rr)
+                dvx = vx[j] - vxi
+                dvy = vy[j] - vyi
+                mj = m[j]
+                drate -= (mj * fac) * (dvx * dx + dvy * dy)
+                cnt += 1 if r2 < sh * sh else 0
+                # the velocity gradient and the XSPH sums whether wanted or not (stored only when
+                # wanted): a run-time test inside the pair loop costs more than the sums
+                vj = vol[j] * fac
+                gxx += vj * dvx * dx
+                gxy += vj * dvx * dy
+                gyx += vj * dvy * dx
+                gyy += vj * dvy * dy
                 if cmat is not None:
-                    cmat[i, 0] = kxx
-                    cmat[i, 1] = kxy
-                    cmat[i, 2] = kyy
-            if want_xsph:
-                xsph[i, 0] = cx
-                xsph[i, 1] = cy
-            if tmat is not None:
-                tmat[i, 0] = txx
-                tmat[i, 1] = txy
-                tmat[i, 2] = tyy
+                    kxx -= vj * dx * dx
+                    kxy -= vj * dx * dy
+                    kyy -= vj * dy * dy
+                if wendland is None:
+                    wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                else:
+                    wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
+                cx += wx * dvx
+                cy += wx * dvy
+                if tmat is not None:
+                    if wendland is None:
+                        wv = vol[j] * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                    else:
+                        wv = vol[j] * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
+                    txx += wv * dx * dx
+                    txy += wv * dx * dy
+                    tyy += wv * dy * dy
+        dsigma[i] = drate
+        div[i] = -drate / si
+        n_nb[i] = cnt - 1
+        if want_gradient:
+            vgrad[i, 0, 0] = gxx
+            vgrad[i, 0, 1] = gxy
+            vgrad[i, 1, 0] = gyx
+            vgrad[i, 1, 1] = gyy
+            if cmat is not None:
+                cmat[i, 0] = kxx
+                cmat[i, 1] = kxy
+                cmat[i, 2] = kyy
+        if want_xsph:
+            xsph[i, 0] = cx
+            xsph[i, 1] = cy
+        if tmat is not None:
+            tmat[i, 0] = txx
+            tmat[i, 1] = txy
+            tmat[i, 2] = tyy
     return dsigma, div, vgrad, xsph, n_nb
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf, flags, visc, active=None, out=None,
+def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active=None, out=None,
                wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
+    runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), as in `leaf_gradient`.
     visc: the `physics.viscosity.ViscositySwitches` record. out = (ax, ay, vsig, scratch): the
     outputs (n each) and a (5, n) scratch, used instead of new arrays. wendland: None M4, True
     Wendland C4 (compile-time, as in `leaf_density`).
@@ -393,7 +354,6 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
     rav_beta = visc.rav_beta
     rav_limiter = visc.rav_limiter
     n = x.size
-    n_leaf = cstart.size - 1
     if out is None:
         ax = np.empty(n)
         ay = np.empty(n)
@@ -416,113 +376,47 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
         t1[i] = tau[i, 1] if want_shear else 0.0
         t2[i] = tau[i, 2] if want_shear else 0.0
     bulk16 = -bulk_f / 16.0 if want_bulk else 0.0   # 0: the bulk term adds exactly 0 (no branch in the pair loop)
-    for leaf in prange(n_leaf):
-        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-            if active is not None and active[i] == 0:
-                continue   # individual timesteps: row not evaluated (left unwritten)
-            xi = x[i]
-            yi = y[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            hi = h[i]
-            si = sigma[i]
-            inv_si = inv_s[i]
-            pi_s2 = ps2[i]
-            divi = div[i]
-            ti0 = t0[i]
-            ti1 = t1[i]
-            ti2 = t2[i]
-            csi = cs[i]
-            gi00 = 0.0
-            gi01 = 0.0
-            gi10 = 0.0
-            gi11 = 0.0
-            if gradv is not None:
-                gi00 = gradv[0, i]
-                gi01 = gradv[1, i]
-                gi10 = gradv[2, i]
-                gi11 = gradv[3, i]
-            tix = 0.0
-            tixy = 0.0
-            tiy = 0.0
-            if tinv is not None:
-                tix = tinv[0, i]
-                tixy = tinv[1, i]
-                tiy = tinv[2, i]
-            axi = 0.0
-            ayi = 0.0
-            vmax = 0.0
-            s8 = 0.0
-            inv_csi = 1.0 / csi
-            # accepted candidate leaves that follow each other in memory form one run [run0, run1)
-            run0 = 0
-            run1 = 0
-            s0 = 0   # the flagged halves of the current candidate leaf: particles [s0, s1)
-            s1 = 0
-            c0 = cstart[leaf]
-            c_end = cstart[leaf + 1]
-            row = LEAF * c0 + (i - leaf * LEAF) * (c_end - c0) - c0   # flags of i (`leaf_masks`)
-            for c in range(c0, c_end + 1):
-                other = 0
-                if c < c_end:
-                    other = cleaf[c]
-                    f = flags[row + c]   # bit s: half s of the leaf (`leafpass.leaf_masks`)
-                    if f == 0:
-                        continue
-                    s0, s1 = flagged_span(other, f, n)
-                    if s0 == run1 and run1 > run0:
-                        run1 = s1
-                        continue
-                j0 = max(run0, 0)   # provably >= 0: contiguous SIMD loads, not gathers
-                nj = max(run1 - j0, 0)
-                if want_mg:
-                    for jj in range(nj):
-                        j = j0 + jj
-                        dx = xi - x[j]
-                        dy = yi - y[j]
-                        r2 = dx * dx + dy * dy
-                        r = math.sqrt(r2)
-                        sh = hi + h[j]
-                        inv = 2.0 / sh
-                        q = r * inv
-                        if wendland is None:
-                            a = max(2.0 - q, 0.0)
-                            b = max(1.0 - q, 0.0)
-                            fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
-                        else:
-                            fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
-                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                        hij = 0.5 * sh
-                        mu = hij * vdotr / (r2 + 0.01 * hij * hij)
-                        c_ij = 0.5 * (csi + cs[j])
-                        pi_ij = (-mg_alpha * c_ij * mu + mg_beta * mu * mu) / (0.5 * (si + sigma[j]))
-                        approach = (vdotr < 0.0) & (r2 < sh * sh)
-                        pi_ij = pi_ij if approach else 0.0
-                        vmax = max(vmax, -mu if approach else 0.0)
-                        g = m[j] * pi_ij * fac
-                        axi -= g * dx
-                        ayi -= g * dy
-                if pair_nu is not None:
-                    for jj in range(nj):
-                        j = j0 + jj
-                        dx = xi - x[j]
-                        dy = yi - y[j]
-                        r2 = dx * dx + dy * dy
-                        r = math.sqrt(r2)
-                        sh = hi + h[j]
-                        inv = 2.0 / sh
-                        q = r * inv
-                        if wendland is None:
-                            a = max(2.0 - q, 0.0)
-                            b = max(1.0 - q, 0.0)
-                            fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
-                        else:
-                            fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
-                        vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                        hij = 0.5 * sh
-                        g = m[j] * (16.0 * pair_nu / (si + sigma[j])) * vdotr / (r2 + 0.01 * hij * hij) * fac
-                        axi += g * dx
-                        ayi += g * dy
+    for i in prange(n):
+        if active is not None and active[i] == 0:
+            continue   # individual timesteps: row not evaluated (left unwritten)
+        xi = x[i]
+        yi = y[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        hi = h[i]
+        si = sigma[i]
+        inv_si = inv_s[i]
+        pi_s2 = ps2[i]
+        divi = div[i]
+        ti0 = t0[i]
+        ti1 = t1[i]
+        ti2 = t2[i]
+        csi = cs[i]
+        gi00 = 0.0
+        gi01 = 0.0
+        gi10 = 0.0
+        gi11 = 0.0
+        if gradv is not None:
+            gi00 = gradv[0, i]
+            gi01 = gradv[1, i]
+            gi10 = gradv[2, i]
+            gi11 = gradv[3, i]
+        tix = 0.0
+        tixy = 0.0
+        tiy = 0.0
+        if tinv is not None:
+            tix = tinv[0, i]
+            tixy = tinv[1, i]
+            tiy = tinv[2, i]
+        axi = 0.0
+        ayi = 0.0
+        vmax = 0.0
+        s8 = 0.0
+        inv_csi = 1.0 / csi
+        for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
+            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
+            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            if want_mg:
                 for jj in range(nj):
                     j = j0 + jj
                     dx = xi - x[j]
@@ -530,63 +424,108 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, cstart, cleaf,
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    rr = max(r, TINY * sh)
-                    r2c = max(r2, (TINY * sh) * (TINY * sh))
-                    d = 1.0 / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
-                    inv = 2.0 * r2c * d
+                    inv = 2.0 / sh
                     q = r * inv
-                    # m_j (1/r) dW/dr: grad_i W_ij = (x_i - x_j) (1/r) dW/dr
                     if wendland is None:
                         a = max(2.0 - q, 0.0)
                         b = max(1.0 - q, 0.0)
-                        g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
+                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
                     else:
-                        g = m[j] * SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * d * rr)
-                    if tinv is None:
-                        coef = -(pi_s2 + ps2[j])
-                    else:   # IAD0 pressure: m_j W_ij (p_i/S_i^2 T_i^-1 + p_j/S_j^2 T_j^-1) r_ij
-                        coef = 0.0
-                        if wendland is None:
-                            w_ij = m[j] * SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
-                        else:
-                            w_ij = m[j] * SIGMA_WC4 * inv * inv * w_c4_shape(q)
-                        pj_s2 = ps2[j]
-                        axi += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
-                        ayi += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
-                    # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
-                    # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
+                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
                     vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                    sdiv = divi + div[j]
-                    dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
-                    coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
-                    if gradv is not None:
-                        pi_ij, mu = rav_pair(dx, dy, r2, q, sh, vxi - vx[j], vyi - vy[j], gi00, gi01, gi10, gi11,
-                                             gradv[0, j], gradv[1, j], gradv[2, j], gradv[3, j],
-                                             0.5 * (csi + cs[j]), 0.5 * (inv_si + inv_s[j]), rav_alpha, rav_beta,
-                                             rav_limiter, rav_eta_crit)
-                        coef -= pi_ij
-                        # signal term: (sum_j (mu_ij / c_i)^8)^(1/8) c_i, between max_j |mu_ij| and
-                        # N_nb^(1/8) = 1.8 times it; a sum (not a max) keeps the loop vectorised
-                        u = mu * inv_csi
-                        u2 = u * u
-                        u4 = u2 * u2
-                        s8 += u4 * u4
-                    ex = coef * dx
-                    ey = coef * dy
-                    # the Flebbe stress (t0-t2 are 0 without shear: it adds exactly 0, with no test in the loop)
-                    cc = inv_si * inv_s[j]
-                    txx = ti0 + t0[j]
-                    txy = ti1 + t1[j]
-                    tyy = ti2 + t2[j]
-                    ex += cc * (txx * dx + txy * dy)
-                    ey += cc * (txy * dx + tyy * dy)
-                    axi += g * ex
-                    ayi += g * ey
-                run0 = s0
-                run1 = s1 if c < c_end else run0
-            ax[i] = axi
-            ay[i] = ayi
-            if gradv is not None:
-                vmax = max(vmax, csi * math.sqrt(math.sqrt(math.sqrt(s8))))
-            vsig[i] = vmax
+                    hij = 0.5 * sh
+                    mu = hij * vdotr / (r2 + 0.01 * hij * hij)
+                    c_ij = 0.5 * (csi + cs[j])
+                    pi_ij = (-mg_alpha * c_ij * mu + mg_beta * mu * mu) / (0.5 * (si + sigma[j]))
+                    approach = (vdotr < 0.0) & (r2 < sh * sh)
+                    pi_ij = pi_ij if approach else 0.0
+                    vmax = max(vmax, -mu if approach else 0.0)
+                    g = m[j] * pi_ij * fac
+                    axi -= g * dx
+                    ayi -= g * dy
+            if pair_nu is not None:
+                for jj in range(nj):
+                    j = j0 + jj
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    r2 = dx * dx + dy * dy
+                    r = math.sqrt(r2)
+                    sh = hi + h[j]
+                    inv = 2.0 / sh
+                    q = r * inv
+                    if wendland is None:
+                        a = max(2.0 - q, 0.0)
+                        b = max(1.0 - q, 0.0)
+                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                    else:
+                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
+                    vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                    hij = 0.5 * sh
+                    g = m[j] * (16.0 * pair_nu / (si + sigma[j])) * vdotr / (r2 + 0.01 * hij * hij) * fac
+                    axi += g * dx
+                    ayi += g * dy
+            for jj in range(nj):
+                j = j0 + jj
+                dx = xi - x[j]
+                dy = yi - y[j]
+                r2 = dx * dx + dy * dy
+                r = math.sqrt(r2)
+                sh = hi + h[j]
+                rr = max(r, TINY * sh)
+                r2c = max(r2, (TINY * sh) * (TINY * sh))
+                d = 1.0 / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
+                inv = 2.0 * r2c * d
+                q = r * inv
+                # m_j (1/r) dW/dr: grad_i W_ij = (x_i - x_j) (1/r) dW/dr
+                if wendland is None:
+                    a = max(2.0 - q, 0.0)
+                    b = max(1.0 - q, 0.0)
+                    g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
+                else:
+                    g = m[j] * SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * d * rr)
+                if tinv is None:
+                    coef = -(pi_s2 + ps2[j])
+                else:   # IAD0 pressure: m_j W_ij (p_i/S_i^2 T_i^-1 + p_j/S_j^2 T_j^-1) r_ij
+                    coef = 0.0
+                    if wendland is None:
+                        w_ij = m[j] * SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
+                    else:
+                        w_ij = m[j] * SIGMA_WC4 * inv * inv * w_c4_shape(q)
+                    pj_s2 = ps2[j]
+                    axi += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
+                    ayi += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
+                # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
+                # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
+                vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
+                sdiv = divi + div[j]
+                dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
+                coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
+                if gradv is not None:
+                    pi_ij, mu = rav_pair(dx, dy, r2, q, sh, vxi - vx[j], vyi - vy[j], gi00, gi01, gi10, gi11,
+                                         gradv[0, j], gradv[1, j], gradv[2, j], gradv[3, j],
+                                         0.5 * (csi + cs[j]), 0.5 * (inv_si + inv_s[j]), rav_alpha, rav_beta,
+                                         rav_limiter, rav_eta_crit)
+                    coef -= pi_ij
+                    # signal term: (sum_j (mu_ij / c_i)^8)^(1/8) c_i, between max_j |mu_ij| and
+                    # N_nb^(1/8) = 1.8 times it; a sum (not a max) keeps the loop vectorised
+                    u = mu * inv_csi
+                    u2 = u * u
+                    u4 = u2 * u2
+                    s8 += u4 * u4
+                ex = coef * dx
+                ey = coef * dy
+                # the Flebbe stress (t0-t2 are 0 without shear: it adds exactly 0, with no test in the loop)
+                cc = inv_si * inv_s[j]
+                txx = ti0 + t0[j]
+                txy = ti1 + t1[j]
+                tyy = ti2 + t2[j]
+                ex += cc * (txx * dx + txy * dy)
+                ey += cc * (txy * dx + tyy * dy)
+                axi += g * ex
+                ayi += g * ey
+        ax[i] = axi
+        ay[i] = ayi
+        if gradv is not None:
+            vmax = max(vmax, csi * math.sqrt(math.sqrt(math.sqrt(s8))))
+        vsig[i] = vmax
     return ax, ay, vsig
