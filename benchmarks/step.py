@@ -213,8 +213,9 @@ def main():
                              "wall_speedup", "wall_particle_steps_per_s", "cpu_particle_steps_per_s_per_core"])
     _util.print_table(rows, ["threads"] + [f"wall_ms_{k}" for k in PASSES] + [f"list_wall_ms_{k}" for k in LIST_PASSES])
 
-    # memory per particle: peak RSS difference between two sizes (everything a step allocates)
-    mem = [_util.run_worker("step.py", ["--mode", "mem", "--n", str(n), "--steps", "2"], 1) for n in (a.n // 2, a.n)]
+    # memory per particle: peak RSS difference between two sizes (everything a step allocates;
+    # 6 steps: past the first Hilbert sort with every field set, at the 4th evaluation)
+    mem = [_util.run_worker("step.py", ["--mode", "mem", "--n", str(n), "--steps", "6"], 1) for n in (a.n // 2, a.n)]
     per = 1024 * (mem[1]["maxrss_kb"] - mem[0]["maxrss_kb"]) / (mem[1]["n"] - mem[0]["n"])
     mrows = [dict(m, bytes_per_particle_peak_rss=per, state_bytes_per_particle=m["state_bytes"] / m["n"]) for m in mem]
     _util.write_csv("memory.csv", mrows)

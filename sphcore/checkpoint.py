@@ -17,7 +17,7 @@ from . import io
 from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
 # counters stored as attributes of the same name
-_COUNTERS = ("updates", "woken", "evaluations", "gradient_rows")
+_COUNTERS = ("updates", "woken", "evaluations", "gradient_rows", "sort_phase")
 # the run loop's CPU and wall seconds, summed over every attempt of the run (driver.run)
 _TIMES = ("cpu_seconds", "wall_seconds")
 
@@ -70,7 +70,7 @@ def to_dataset(sim) -> xr.Dataset:
         "next_pid": sim.next_pid, "next_record": rec.next_record, "next_profile": rec.next_profile,
         "next_checkpoint": sim.next_checkpoint, "map_index": rec.map_index,
         "updates": c.updates, "body_rung": getattr(sim.integrator, "body_rung", 0), "woken": c.woken,
-        "evaluations": c.evaluations, "gradient_rows": c.gradient_rows,
+        "evaluations": c.evaluations, "gradient_rows": c.gradient_rows, "sort_phase": c.sort_phase,
         "cpu_seconds": c.cpu_seconds, "wall_seconds": c.wall_seconds,
         "time_unit_code": out.time_unit, "time_unit": out.time_unit_name,
         "map_extent": list(out.map_extent), "config": io.config_to_attr(sim.cfg),

@@ -86,6 +86,9 @@ DEFAULTS = {
                                                "(C4 at 1.49 N_nb has M4's resolution at N_nb)"),
         "gradient": (("standard", "iad0"), str, "pressure gradient: the standard kernel gradient (the paper's) or the "
                                                 "conservative integral approach IAD0 (Garcia-Senz et al. 2012)"),
+        "sort_every": (4, int, "global steps: sort the particles along the Hilbert curve at every this many "
+                               "evaluations (1: every one; the leaves barely spread in between); changes the "
+                               "results at round-off only. Individual steps sort at every cycle start"),
     },
     "mfm": {
         "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
@@ -277,6 +280,8 @@ def _check_physics(cfg):
         _positive(cfg, "mfm.pair_overshoot", allow_zero=True)
     if cfg["viscosity"]["xsph_x"] > 1:
         raise ConfigError(f"viscosity.xsph_x: must be in [0, 1], got {cfg['viscosity']['xsph_x']}")
+    if cfg["sph"]["sort_every"] < 1:
+        raise ConfigError(f"sph.sort_every: must be >= 1, got {cfg['sph']['sort_every']}")
     if cfg["sph"]["n_neighbours"] < 8:
         raise ConfigError(f"sph.n_neighbours: must be >= 8, got {cfg['sph']['n_neighbours']}")
     if cfg["integrator"]["body_steps_per_orbit"] < 10:

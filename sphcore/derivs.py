@@ -90,12 +90,13 @@ def force_options(params, gradv, tinv):
             "rav_eta_crit": visc.rav_eta_crit if visc.rav and visc.rav_eta_crit > 0.0 else None}
 
 
-def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct):
-    """All time derivatives (module docstring); returns the `Derivs`."""
+def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, sort=True):
+    """All time derivatives (module docstring); returns the `Derivs`. sort: a full evaluation
+    first sorts the particles along the Hilbert curve (`Gas.reorder`)."""
     visc = params.visc
     wendland = True if params.wendland else None   # the passes' compile-time kernel choice
     full = active is None or bool(active.all())
-    if full:
+    if full and sort:
         vx, vy, sigma = timer("reorder", gas.reorder, ws, vx, vy, sigma)
     rows = None if full else active.view(np.uint8)
     x, y, m = gas.x, gas.y, gas.m

@@ -143,7 +143,7 @@ class Simulation:
         if g.buffer is not None and g.b_r is None:   # a new run with held annuli: their orbits
             d = self.cfg["disc"]
             buffers.set_orbits(g, self.bodies, self.t, self.params.m_star, self.params.h_over_r, d["sigma_slope"])
-        self.evaluate(g.vx, g.vy, g.sigma)
+        self.evaluate(g.vx, g.vy, g.sigma, resume=not fresh)
         if fresh and self.params.equilibrium_start != "none":
             self._equilibrium_start()
         if self.params.damping is not None:
@@ -179,9 +179,19 @@ class Simulation:
         for hook in self.hooks.on_step:
             hook(self)
 
-    def evaluate(self, vx, vy, sigma, active=None):
-        """All time derivatives (`derivs.evaluate`), then the finite checks; returns the Derivs."""
-        self.derivs = evaluate(self.params, self.gas, self.bodies, vx, vy, sigma, self.ws, active, self.timer)
+    def evaluate(self, vx, vy, sigma, active=None, resume=False):
+        """All time derivatives (`derivs.evaluate`), then the finite checks; returns the Derivs.
+        The particles are sorted along the Hilbert curve first at every sph.sort_every-th
+        evaluation with global steps (counters.sort_phase, kept in the restart files), at every
+        full evaluation with individual steps. resume: the first evaluation of a resumed run with
+        global steps, which re-evaluates the state in the order it was written (as the
+        uninterrupted run had it) and does not count."""
+        sort = True
+        if not self.params.integrator.individual:
+            sort = not resume and self.counters.sort_phase == 0
+            if not resume:
+                self.counters.sort_phase = (self.counters.sort_phase + 1) % self.params.sort_every
+        self.derivs = evaluate(self.params, self.gas, self.bodies, vx, vy, sigma, self.ws, active, self.timer, sort)
         failure.check_finite(self, None if active is None or active.all() else active)
         return self.derivs
 

@@ -92,8 +92,8 @@ class Gas:
             setattr(self, name, compact(a, code))
 
     def output(self, name, ws):
-        """The array to write field `name`'s new value into: the field's own array (after the
-        reordering its contents are about to be overwritten), or a workspace buffer while the
+        """The array to write field `name`'s new value into: the field's own array (its contents
+        are about to be overwritten, whether or not the particles were just reordered), or a workspace buffer while the
         field is not set yet (the first evaluation) or has another length."""
         a = getattr(self, name)
         n = self.x.size
@@ -202,6 +202,7 @@ class Counters:
     evaluations: int = 0      # force evaluations (global: one per step; individual: one per substep)
     woken: int = 0            # individual steps: particles woken by a faster neighbour
     gradient_rows: int = 0    # individual steps: rows of the gradient pass (Derivs.rows)
+    sort_phase: int = 0       # global steps: evaluations since the last Hilbert sort, modulo sph.sort_every
     # CPU and wall time of the run loop, summed over every attempt (resumes included); not work,
     # so two runs that did the same work compare equal whatever they took
     cpu_seconds: float = field(default=0.0, compare=False)

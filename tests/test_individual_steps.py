@@ -83,8 +83,9 @@ def test_global_stepping_is_the_default_and_unchanged():
 
 def test_single_level_equals_global_stepping_bitwise():
     # max_levels = 0: every particle on rung 0, one substep per cycle = the global KDK step
-    # (same operations in the same order), so the states agree bit for bit
-    g = Simulation.from_config(validate(USER), **QUIET)
+    # (same operations in the same order, with a Hilbert sort at every evaluation as the cycles
+    # have it: sph.sort_every 1), so the states agree bit for bit
+    g = Simulation.from_config(validate({**USER, "sph": {**USER.get("sph", {}), "sort_every": 1}}), **QUIET)
     s = Simulation.from_config(validate(with_integrator(USER, individual=True, max_levels=0)), **QUIET)
     for _ in range(20):
         g.step()

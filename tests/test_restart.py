@@ -111,6 +111,9 @@ def test_restart_is_bitwise_identical(one_go, tmp_path):
     _, half = run_to(USER, T / 2, tmp_path)
     ds_half = io.read_verified(half)
     assert 0.5 * T <= ds_half.attrs["t"] / ds_half.attrs["time_unit_code"] < T
+    # the file falls between two Hilbert sorts (sph.sort_every 4): the resumed run must keep
+    # the written order and the cadence
+    assert validate(USER)["sph"]["sort_every"] == 4 and ds_half.attrs["sort_phase"] != 0
     sim_b = Simulation.from_dataset(ds_half, validate(USER), **QUIET)
     path_b = sim_b.run(T, str(tmp_path))
     assert os.path.basename(path_b) == os.path.basename(path_a)

@@ -51,11 +51,13 @@ def test_workspace_step_equals_allocating_step(individual, density, steps):
 
 @pytest.mark.parametrize("individual, steps", [(False, 15), (True, 4)])
 def test_no_buffer_allocated_after_the_first_steps(individual, steps):
-    """The workspace allocates its buffers in the first evaluation and steps (or cycles); later
-    steps reuse them (the particle count only falls)."""
-    sim = Simulation.from_config(validate(_user(n=2000, individual=individual)), **QUIET)
-    sim.step()
-    sim.step()
+    """The workspace allocates its buffers in the first evaluations and steps (or cycles), up to
+    the first Hilbert sort with every field set (global steps sort at every sph.sort_every-th
+    evaluation); later steps reuse them (the particle count only falls)."""
+    cfg = validate(_user(n=2000, individual=individual))
+    sim = Simulation.from_config(cfg, **QUIET)
+    for _ in range(2 if individual else 1 + cfg["sph"]["sort_every"]):
+        sim.step()
     after_first = sim.ws.allocations
     n0 = sim.gas.n
     for _ in range(steps):

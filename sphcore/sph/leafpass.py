@@ -24,7 +24,6 @@ order, so the result does not depend on the number of threads; the sums are vect
 they differ from the scalar `reference.py` sums in the last bits but are bitwise reproducible with
 the same compiled code (restarts reproduce uninterrupted runs exactly).
 """
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -33,7 +32,6 @@ from numba import config, get_thread_id, njit, prange, types
 from numba.extending import intrinsic
 
 from ..workspace import Workspace
-from .kernels import SIGMA_2D
 from .neighbours import BOTH_HALVES, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, span_box, tree_size
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
@@ -401,7 +399,8 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     threads = config.NUMBA_NUM_THREADS
     width = max(max_candidates(cstart), ws.capacity("flags_box") // (10 * threads))
     flags = ws.array("flags", LEAF * int(cstart[-1]), dtype=np.uint8)
-    scratch = ws.array("flags_box", threads * 10 * width).reshape(threads, 10, width)
+    # headroom: the most candidates of a leaf grows as the leaves spread between Hilbert sorts
+    scratch = ws.array("flags_box", threads * 10 * width, headroom=0.25).reshape(threads, 10, width)
     hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,))) if halves else None
     runs = ws.array("runs", x.size, (RUN_WIDTH,), dtype=np.int32)
     return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, *rows))
