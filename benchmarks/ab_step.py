@@ -10,7 +10,7 @@ compiles each copy once, into the temporary directory). Every tree gets the refe
 params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --steps timed
 steps, the trees taking turns step by step so that they see the same machine load. Naming a
 tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
-of each, its ratio to the first, and whether its particle state is bitwise the first's, and the
+of each, its ratio to the first, and whether its particle state (in particle-id order) is bitwise the first's, and the
 1-minute load average; a state that is not bitwise the first's gets its largest position and
 velocity difference (over the rms). --variant (JSON) changes the configuration, section by section, as
 the studies' variants do (e.g. the MFM scheme family). With --passes also the wall ms per step of every pass that the tree's
@@ -26,11 +26,19 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 
 def particle_fields(sim):
-    """The particle arrays of a run by name (`Simulation.gas`; trees before the state split: `sim.p`)."""
+    """The particle arrays of a run by name (`Simulation.gas`; trees before the state split: `sim.p`),
+    in the order of the particle ids: trees that sort along the Hilbert curve at different
+    steps hold the same particles in different orders."""
     gas = getattr(sim, "gas", None)
-    return dict(gas.arrays()) if gas is not None else dict(sim.p)
+    fields = dict(gas.arrays()) if gas is not None else dict(sim.p)
+    if "pid" in fields:
+        order = np.argsort(fields["pid"], kind="stable")
+        fields = {k: v[order] for k, v in fields.items()}
+    return fields
 
 
 def main():
@@ -44,7 +52,6 @@ def main():
     a = ap.parse_args()
     import json
 
-    import numpy as np
     import yaml
     from _util import merge
     for tree in a.trees:

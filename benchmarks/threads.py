@@ -8,7 +8,8 @@ same machine state; on a shared or noisy host this is steadier than comparing se
 2-thread processes (`benchmarks/step.py`). The results do not depend on the thread count
 (gather form), so the trajectory is the same either way. Reports the wall ms per step of each
 thread count, the speed-up of every pair (1-thread step / the 2-thread step after it), and
-their median. Writes results/benchmarks/threads.csv.
+their median. A pair's steps are blocks of `sph.sort_every` steps, each holding one Hilbert
+sort (`Simulation.evaluate`). Writes results/benchmarks/threads.csv.
 """
 import argparse
 import sys
@@ -31,14 +32,18 @@ def worker(n, pairs):
     for threads in (1, 2):   # load the kernels, start the thread pool
         numba.set_num_threads(threads)
         sim.step()
+    # a pair compares blocks of sph.sort_every steps, so that each thread count gets one Hilbert
+    # sort per block (with single steps a sort every 4th step would always fall on one side)
+    block = sim.params.sort_every
     rows = []
     for k in range(pairs):
         ms = {}
         for threads in (1, 2):
             numba.set_num_threads(threads)
             t0 = time.perf_counter()
-            sim.step()
-            ms[threads] = 1e3 * (time.perf_counter() - t0)
+            for _ in range(block):
+                sim.step()
+            ms[threads] = 1e3 * (time.perf_counter() - t0) / block
         rows.append({"pair": k, "n": int(sim.gas.n), "wall_ms_1_thread": ms[1], "wall_ms_2_threads": ms[2],
                      "speedup": ms[1] / ms[2], "load": _util.load_average()})
     return {"rows": rows}
