@@ -17,7 +17,10 @@ boundaries move to their far sides: r_lo and r_hi of `initial.buffer_extent`). B
 integrators hold them at every (sub)step. Not conservative: the held particles exchange momentum with the disc without moving (as
 the ghost cells of a grid code do).
 """
+import math
+
 import numpy as np
+from numba import njit, prange
 
 from ..analytic import equilibrium_v_phi
 
@@ -34,24 +37,45 @@ def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
     gas.b_sigma = np.where(held, gas.sigma, 0.0)
 
 
+@njit(parallel=True, cache=True)
+def _held_sigma(buffer, b_sigma, sigma):
+    for i in prange(buffer.size):
+        if buffer[i] != 0:
+            sigma[i] = b_sigma[i]
+
+
 def hold_sigma(gas, sigma):
     """The held particles' Sigma back to their initial values, in sigma (an array of the gas)."""
-    np.copyto(sigma, gas.b_sigma, where=gas.buffer != 0)
+    _held_sigma(gas.buffer, gas.b_sigma, sigma)
+
+
+@njit(parallel=True, cache=True)
+def _held_orbits(buffer, r0, om, ph, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
+    """Positions and velocities of the held particles on their orbits at time t (`hold`), into
+    x, y, vx, vy and, if ux.size, ux, uy (the same expressions as numpy's, in the same order:
+    bitwise numpy's)."""
+    for i in prange(buffer.size):
+        if buffer[i] == 0:
+            continue
+        ang = ph[i] + om[i] * t
+        c = math.cos(ang)
+        s = math.sin(ang)
+        x[i] = x0 + r0[i] * c
+        y[i] = y0 + r0[i] * s
+        vx[i] = vx0 - r0[i] * om[i] * s
+        vy[i] = vy0 + r0[i] * om[i] * c
+        if ux.size:
+            ux[i] = vx[i]
+            uy[i] = vy[i]
 
 
 def hold(gas, bodies, t, vel=()):
     """Put the held particles where their orbits are at time t (positions and velocities: gas.vx,
-    gas.vy and the arrays in vel, e.g. the step's predicted velocities)."""
-    held = gas.buffer != 0
-    r0, om, ph = gas.b_r[held], gas.b_omega[held], gas.b_phase[held]
-    ang = ph + om * t
-    c, s = np.cos(ang), np.sin(ang)
-    gas.x[held] = bodies.x[0] + r0 * c
-    gas.y[held] = bodies.y[0] + r0 * s
-    vx, vy = bodies.vx[0] - r0 * om * s, bodies.vy[0] + r0 * om * c
-    gas.vx[held] = vx
-    gas.vy[held] = vy
-    gas.sigma[held] = gas.b_sigma[held]
-    for ux, uy in vel:
-        ux[held] = vx
-        uy[held] = vy
+    gas.vy and the arrays in vel, e.g. the step's predicted velocities), and their Sigma back to
+    the held value."""
+    none = np.empty(0)
+    pairs = list(vel) or [(none, none)]
+    for ux, uy in pairs:
+        _held_orbits(gas.buffer, gas.b_r, gas.b_omega, gas.b_phase, float(bodies.x[0]), float(bodies.y[0]),
+                     float(bodies.vx[0]), float(bodies.vy[0]), float(t), gas.x, gas.y, gas.vx, gas.vy, ux, uy)
+    hold_sigma(gas, gas.sigma)
