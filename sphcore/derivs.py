@@ -1,10 +1,11 @@
 """One evaluation of every time derivative, for both integrators.
 
-`evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None)` computes, at the current
+`evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer, sort=True)` computes, at the current
 positions, with velocities (vx, vy) and densities sigma (the integrator's predictions):
 
-1. the Hilbert reordering of the particles (only when every row is evaluated: during a cycle of
-   individual steps the order stays fixed);
+1. the Hilbert reordering of the particles, when `sort` asks for it (`Simulation.evaluate`: at
+   every sph.sort_every-th evaluation with global steps) and every row is evaluated (during a
+   cycle of individual steps the order stays fixed);
 2. h from Sigma (N_nb neighbours inside 2h), with summation density Sigma and then h again;
 3. the gradient pass: continuity rate, velocity divergence, velocity gradient (for the shear
    stress), XSPH sums, neighbour counts;
