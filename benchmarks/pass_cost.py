@@ -8,7 +8,7 @@ step's evaluation, each twice in alternation: with its flags (the candidate leav
 particle reaches) and with every candidate leaf of a particle's leaf flagged. The second adds
 pairs beyond the support, which add exactly 0 (the same sums up to the rounding of the longer
 vectorised runs), so the extra time is the cost of the extra pairs alone; with the pairs and
-runs per particle of both flag sets it splits each pass into a part per pair and a part per
+runs per particle of both run tables (`leafpass.leaf_runs`: what the pass visits) it splits each pass into a part per pair and a part per
 row and run. Prints, per pass, the two median times, the pairs and runs, the cost per pair and
 the share of the pass that the pairs take (the gradient and force passes sum over flagged half
 leaves, the density pass over whole leaves; `leafpass.leaf_masks`). Recorded in docs/performance.md ("Why the pair
@@ -36,8 +36,8 @@ def main():
     from sphcore import derivs
     from sphcore.config import validate
     from sphcore.simulation import Simulation
-    from sphcore.sph.leafpass import RUN_WIDTH, flagged_span, leaf_runs
-    from sphcore.sph.neighbours import BOTH_HALVES, LEAF
+    from sphcore.sph.leafpass import RUN_WIDTH, leaf_runs
+    from sphcore.sph.neighbours import BOTH_HALVES
 
     runs_arg = {"leaf_density": 4, "leaf_gradient": 7, "leaf_force": 11}   # position of `runs`
     calls = {}
@@ -66,27 +66,17 @@ def main():
         setattr(derivs, name, fn)
 
     @njit(cache=False)
-    def pairs_and_runs(n, cstart, cleaf, flags, rows, halves):
-        """Pairs and runs of consecutive flagged leaves (halves: of flagged halves), per evaluated row."""
-        pairs = runs = count = 0
-        for leaf in range(cstart.size - 1):
-            c0, c1 = cstart[leaf], cstart[leaf + 1]
-            for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-                if rows.size and rows[i] == 0:
-                    continue
-                count += 1
-                row = LEAF * c0 + (i - leaf * LEAF) * (c1 - c0)
-                end = -1
-                for k in range(c1 - c0):
-                    f = flags[row + k]
-                    if f == 0:
-                        continue
-                    other = cleaf[c0 + k]
-                    s0, s1 = flagged_span(other, f if halves else BOTH_HALVES, n)
-                    pairs += s1 - s0
-                    runs += 0 if s0 == end else 1
-                    end = s1
-        return pairs / max(count, 1), runs / max(count, 1)
+    def pairs_and_runs(runs, rows):
+        """Pairs and runs per evaluated row, from a run table (`leafpass.leaf_runs`): what the pass visits."""
+        pairs = n_runs = count = 0
+        for i in range(runs.shape[0]):
+            if rows.size and rows[i] == 0:
+                continue
+            count += 1
+            n_runs += runs[i, 0]
+            for k in range(runs[i, 0]):
+                pairs += runs[i, 2 + 2 * k] - runs[i, 1 + 2 * k]
+        return pairs / max(count, 1), n_runs / max(count, 1)
 
     print(f"N = {sim.gas.x.size}, {config.NUMBA_NUM_THREADS} thread(s)")
     print("| pass | flags: ms | all candidates: ms | pairs per row (flags / all) | runs per row | ns per pair "
@@ -103,9 +93,8 @@ def main():
         with_all[pos] = leaf_runs(cstart, cleaf, every, np.empty((x.size, RUN_WIDTH), np.int32))
         rows = args[pos + (1 if name == "leaf_density" else 3 if name == "leaf_gradient" else 2)]
         rows = np.zeros(0, np.uint8) if rows is None else rows
-        halves = name != "leaf_density"   # the density pass sums whole leaves (`passes.leaf_density`)
-        p_f, r_f = pairs_and_runs(x.size, cstart, cleaf, flags, rows, halves)
-        p_a, r_a = pairs_and_runs(x.size, cstart, cleaf, every, rows, halves)
+        p_f, r_f = pairs_and_runs(runs, rows)
+        p_a, r_a = pairs_and_runs(with_all[pos], rows)
         fn(*args, **kw)
         fn(*with_all, **kw)
         t_f, t_a = [], []

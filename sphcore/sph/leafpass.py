@@ -223,7 +223,8 @@ def max_candidates(cstart):
 @njit(inline="always", cache=True)
 def flagged_span(other, flag, n):
     """The particles [s0, s1) of candidate leaf `other` that a nonzero flag of `leaf_masks` gives
-    (bit s: half s; both bits: the whole leaf), for the passes' run walk."""
+    (bit s: half s; both bits: the whole leaf): the spans of `_folded_runs` (`row_runs` writes
+    the same arithmetic without branches)."""
     s0 = other * LEAF + (0 if flag & 1 else HALF)
     s1 = min(n, other * LEAF + (LEAF if flag & 2 else HALF))
     return s0, s1
