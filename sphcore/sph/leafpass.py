@@ -32,10 +32,9 @@ from numba import config, get_thread_id, njit, prange, types
 from numba.extending import intrinsic
 
 from ..workspace import Workspace
-from .neighbours import BOTH_HALVES, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, span_box, tree_size
+from .neighbours import BOTH_HALVES, CHUNK, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, span_box, tree_size
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
-CHUNK = 4                               # leaves per parallel work item
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
 KEEP = 128                              # candidate leaves per leaf kept from the counting walk
 RUN_WIDTH = 32                          # int32 per row of the run table (`leaf_runs`): a power of 2
@@ -83,7 +82,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
                 walk[k, f] = box[k, f]
             walk[k, 4] = box[k, 4] * (1.0 + slack)
     n_leaf = tree_size(n)[0]
-    n_chunk = (n_leaf + 63) // 64
+    n_chunk = (n_leaf + CHUNK - 1) // CHUNK
     cstart[:] = 0
     # one walk per leaf, in ascending leaf order (runs in memory, no sort); the candidates are kept
     # from the counting walk when there are at most KEEP of them, else the leaf is walked again
@@ -91,7 +90,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
         t = get_thread_id()
         buf = scratch[t]
         stack = stacks[t]
-        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+        for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
             if leaves is not None and leaves[leaf] == 0:
                 continue   # cstart[leaf + 1] stays 0: no candidates
             c = _leaf_candidates(leaf, walk, p2, buf, stack, True)
@@ -108,7 +107,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
         t = get_thread_id()
         buf = scratch[t]
         stack = stacks[t]
-        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+        for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
             c = cstart[leaf + 1] - cstart[leaf]
             if c > KEEP:
                 _leaf_candidates(leaf, walk, p2, buf, stack, True)
@@ -342,10 +341,10 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
     n_leaf = cstart.size - 1
     if active is not None:
         flags[:] = 0
-    n_chunk = (n_leaf + 63) // 64
+    n_chunk = (n_leaf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunk):
         cbox = scratch[get_thread_id()]   # the candidates' boxes, one row per box field
-        for leaf in range(chunk * 64, min(n_leaf, (chunk + 1) * 64)):
+        for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
             for k in range(n_c):

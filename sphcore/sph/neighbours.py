@@ -20,7 +20,7 @@ LEAF = 16          # particles per tree leaf (also the SIMD inner loop length of
 HALF = LEAF // 2   # particles per half leaf: the granularity of the flags (`leafpass.leaf_masks`)
 BOTH_HALVES = 3    # the flag of a whole leaf (bit s: half s)
 MAX_DEPTH = 64     # traversal stack size (the tree depth is log2(N / LEAF) + 1)
-CHUNK = 64         # leaves per parallel work item of the candidate search
+CHUNK = 64         # leaves per parallel work item of the candidate search and the flags (`leafpass`)
 
 
 @njit(cache=True)
