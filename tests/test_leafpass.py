@@ -131,16 +131,25 @@ def test_reused_candidates_give_bitwise_the_same_sums():
         assert np.array_equal(u, v)
 
 
+def _n_c(cstart, i):
+    """The number of candidate leaves of particle i's leaf."""
+    return cstart[i // LEAF + 1] - cstart[i // LEAF]
+
+
+def _row(cstart, i):
+    """Where particle i's flags start (`leafpass.leaf_masks`)."""
+    leaf = i // LEAF
+    return LEAF * cstart[leaf] + (i - leaf * LEAF) * _n_c(cstart, i)
+
+
 def _reached(flags, cstart, cleaf, n):
     """(n, n) bool: the pairs (i, j) that the flags give row i (bit s of a candidate leaf's
     flag: its half s, `leafpass.leaf_masks`)."""
     reached = np.zeros((n, n), dtype=bool)
     for i in range(n):
-        leaf = i // LEAF
-        n_c = cstart[leaf + 1] - cstart[leaf]
-        row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
+        n_c, row = _n_c(cstart, i), _row(cstart, i)
         for k in np.flatnonzero(flags[row:row + n_c]):
-            other = cleaf[cstart[leaf] + k]
+            other = cleaf[cstart[i // LEAF] + k]
             for half in range(2):
                 if flags[row + k] & (1 << half):
                     reached[i, other * LEAF + half * HALF:other * LEAF + (half + 1) * HALF] = True
@@ -171,9 +180,7 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
     active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
     part = leafpass.leaf_neighbours(x, y, h, cand, active)[2]
     for i in range(n):
-        leaf = i // LEAF
-        n_c = cstart[leaf + 1] - cstart[leaf]
-        row = LEAF * cstart[leaf] + (i - leaf * LEAF) * n_c
+        n_c, row = _n_c(cstart, i), _row(cstart, i)
         want = flags[row:row + n_c] if active[i] else np.zeros(n_c, dtype=np.uint8)
         assert np.array_equal(part[row:row + n_c], want)
 
@@ -225,15 +232,6 @@ def test_run_table_holds_the_flagged_halves_and_folds_long_rows():
     part = leafpass.leaf_runs(cstart, cleaf, flags, np.full_like(runs, -1), active)
     assert (part[active == 0, 0] == 0).all()
     assert all(np.array_equal(part[i, :1 + 2 * runs[i, 0]], runs[i, :1 + 2 * runs[i, 0]]) for i in np.flatnonzero(active))
-
-
-def _row(cstart, i):
-    leaf = i // LEAF
-    return LEAF * cstart[leaf] + (i - leaf * LEAF) * _n_c(cstart, i)
-
-
-def _n_c(cstart, i):
-    return cstart[i // LEAF + 1] - cstart[i // LEAF]
 
 
 def test_partial_walk_gives_the_full_walks_lists_for_the_walked_leaves():
