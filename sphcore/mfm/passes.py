@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM, bits_f64, f64_bits
+from ..sph.leafpass import FM, bits_f64, f64_bits, run_span
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
@@ -118,8 +118,7 @@ def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wend
         r2max = 0
         cnt = 0
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
-            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads
-            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            j0, nj = run_span(runs, i, k)
             for jj in range(nj):
                 j = j0 + jj
                 dx = x[j] - xi
@@ -274,8 +273,7 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
         fy = 0.0
         vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
-            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads
-            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            j0, nj = run_span(runs, i, k)
             for jj in range(nj):
                 j = j0 + jj
                 dx = x[j] - xi

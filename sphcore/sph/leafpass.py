@@ -229,6 +229,15 @@ def flagged_span(other, flag, n):
     return s0, s1
 
 
+@njit(inline="always", cache=True)
+def run_span(runs, i, k):
+    """Run k of row i of a run table (`leaf_runs`) as (j0, nj): its first particle and its
+    length, both provably >= 0, so that the passes' loop over j0 ... j0 + nj - 1 makes contiguous
+    SIMD loads, not gathers."""
+    j0 = max(runs[i, 1 + 2 * k], 0)
+    return j0, max(runs[i, 2 + 2 * k] - j0, 0)
+
+
 @njit(cache=True)
 def _folded_runs(flags, cands, out, n):
     """The runs of one row (flags and candidate leaves of its leaf) into out, with the spans

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
-from .leafpass import FM, TINY
+from .leafpass import FM, TINY, run_span
 
 
 @njit(inline="always", cache=True)
@@ -153,8 +153,7 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None):
         hi = h[i]
         s = 0.0
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
-            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
-            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            j0, nj = run_span(runs, i, k)
             for jj in range(nj):
                 j = j0 + jj
                 dx = xi - x[j]
@@ -238,8 +237,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
         txy = 0.0
         tyy = 0.0
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
-            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
-            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            j0, nj = run_span(runs, i, k)
             for jj in range(nj):
                 j = j0 + jj
                 dx = xi - x[j]
@@ -414,8 +412,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
         s8 = 0.0
         inv_csi = 1.0 / csi
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
-            j0 = max(runs[i, 1 + 2 * k], 0)   # provably >= 0: contiguous SIMD loads, not gathers
-            nj = max(runs[i, 2 + 2 * k] - j0, 0)
+            j0, nj = run_span(runs, i, k)
             if want_mg:
                 for jj in range(nj):
                     j = j0 + jj
