@@ -1,7 +1,7 @@
 """One evaluation of every time derivative, for both integrators.
 
-`evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer, sort=True)` computes, at the current
-positions, with velocities (vx, vy) and densities sigma (the integrator's predictions):
+`evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, sort=True)` computes,
+at the current positions, with velocities (vx, vy) and densities sigma (the integrator's predictions):
 
 1. the Hilbert reordering of the particles, when `sort` asks for it (`Simulation.evaluate`: at
    every sph.sort_every-th evaluation with global steps) and every row is evaluated (during a

@@ -186,11 +186,13 @@ class Simulation:
         full evaluation with individual steps. resume: the first evaluation of a resumed run with
         global steps, which re-evaluates the state in the order it was written (as the
         uninterrupted run had it) and does not count."""
-        sort = True
-        if not self.params.integrator.individual:
-            sort = not resume and self.counters.sort_phase == 0
-            if not resume:
-                self.counters.sort_phase = (self.counters.sort_phase + 1) % self.params.sort_every
+        if self.params.integrator.individual:
+            sort = True
+        elif resume:
+            sort = False
+        else:
+            sort = self.counters.sort_phase == 0
+            self.counters.sort_phase = (self.counters.sort_phase + 1) % self.params.sort_every
         self.derivs = evaluate(self.params, self.gas, self.bodies, vx, vy, sigma, self.ws, active, self.timer, sort)
         failure.check_finite(self, None if active is None or active.all() else active)
         return self.derivs

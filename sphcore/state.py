@@ -93,8 +93,9 @@ class Gas:
 
     def output(self, name, ws):
         """The array to write field `name`'s new value into: the field's own array (its contents
-        are about to be overwritten, whether or not the particles were just reordered), or a workspace buffer while the
-        field is not set yet (the first evaluation) or has another length."""
+        are about to be overwritten, whether or not the particles were just reordered), or a
+        workspace buffer while the field is not set yet (the first evaluation) or has another
+        length."""
         a = getattr(self, name)
         n = self.x.size
         return a if a is not None and a.shape[0] == n else ws.array("new_" + name, n)
