@@ -3,6 +3,7 @@
     NUMBA_NUM_THREADS=1 python benchmarks/ab_step.py TREE_A TREE_B [TREE_A ...] [--n 100000]
                                                      [--steps 30] [--individual] [--passes]
                                                      [--variant '{"scheme": "mfm"}']
+                                                     [--tree-variants '[{}, {"sph": {...}}]']
 
 Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../base HEAD~1`);
 its `sphcore/` is copied to a temporary package `sphcore_<k>` and imported side by side (numba
@@ -13,7 +14,9 @@ tree twice (A B A) shows the drift of the machine within the run. Prints the wal
 of each, its ratio to the first, and whether its particle state (in particle-id order) is bitwise the first's, and the
 1-minute load average; a state that is not bitwise the first's gets its largest position and
 velocity difference (over the rms). --variant (JSON) changes the configuration, section by section, as
-the studies' variants do (e.g. the MFM scheme family). With --passes also the wall ms per step of every pass that the tree's
+the studies' variants do (e.g. the MFM scheme family); --tree-variants (a JSON list, one per tree)
+changes it for each tree after that, so that one tree can be compared with itself under another
+setting (`. . --tree-variants '[{}, {"sph": {"pair_precision": "float32"}}]'`). With --passes also the wall ms per step of every pass that the tree's
 `derivs.evaluate` calls through its timer (`Simulation.timer`), as a table; what a tree does
 not time falls into "rest of the step".
 """
@@ -49,6 +52,7 @@ def main():
     ap.add_argument("--individual", action="store_true", help="individual timesteps (one cycle per step)")
     ap.add_argument("--passes", action="store_true", help="also the wall time of every timed pass")
     ap.add_argument("--variant", default="{}", help="JSON changes to the configuration, section by section")
+    ap.add_argument("--tree-variants", default=None, help="JSON list: one more change per tree")
     a = ap.parse_args()
     import json
 
@@ -64,12 +68,17 @@ def main():
     cfg["disc"]["n_particles"] = a.n
     if a.individual:
         cfg.setdefault("integrator", {}).update(individual=True, max_levels=8)
+    per_tree = [{}] * len(a.trees) if a.tree_variants is None else json.loads(a.tree_variants)
+    if len(per_tree) != len(a.trees):
+        ap.error(f"--tree-variants: {len(per_tree)} entries for {len(a.trees)} trees")
     sims = []
     for k, tree in enumerate(a.trees):
         shutil.copytree(Path(tree) / "sphcore", tmp / f"sphcore_{k}", ignore=shutil.ignore_patterns("__pycache__"))
         config = importlib.import_module(f"sphcore_{k}.config")
         simulation = importlib.import_module(f"sphcore_{k}.simulation")
-        sim = simulation.Simulation.from_config(config.validate(cfg), log=lambda m: None)
+        tree_cfg = json.loads(json.dumps(cfg))
+        merge(tree_cfg, per_tree[k])
+        sim = simulation.Simulation.from_config(config.validate(tree_cfg), log=lambda m: None)
         sim.step()
         sim.step()
         sims.append(sim)

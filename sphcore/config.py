@@ -89,6 +89,9 @@ DEFAULTS = {
         "sort_every": (4, int, "global steps: sort the particles along the Hilbert curve at every this many "
                                "evaluations (1: every one; the leaves barely spread in between); changes the "
                                "results at round-off only. Individual steps sort at every cycle start"),
+        "pair_precision": (("float64", "float32"), str, "arithmetic of the SPH pair sums: float32 operands (positions "
+                                                        "split in two floats) with per-run float32 sums and float64 row "
+                                                        "sums; the state stays float64 (docs/performance.md)"),
     },
     "mfm": {
         "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
@@ -271,7 +274,8 @@ def _check_physics(cfg):
         v = cfg["viscosity"]
         for field, on in (("viscosity.bulk", v["bulk"]), ("viscosity.xsph", v["xsph"]), ("viscosity.mg", v["mg"]),
                           ("viscosity.rav", v["rav"]), ("viscosity.shear_form", v["shear_form"] != "flebbe"),
-                          ("sph.gradient", cfg["sph"]["gradient"] != "standard")):
+                          ("sph.gradient", cfg["sph"]["gradient"] != "standard"),
+                          ("sph.pair_precision", cfg["sph"]["pair_precision"] != "float64")):
             if on:
                 raise ConfigError(f"{field}: an SPH term, not used with mfm.enabled (the MFM fluxes replace the SPH "
                                   f"force terms): turn it off")

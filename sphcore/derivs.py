@@ -49,6 +49,7 @@ from .pointwise import smoothing_length, zero_unless
 from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
+from .sph import single
 from .integrators.timestep import needed_rows_box, neighbour_rows
 from .state import Derivs
 
@@ -72,22 +73,44 @@ def candidates(rows, x, y, h, slack, ws, timer=direct):
     return leaf_candidates(x, y, h, slack, walked, ws=ws)
 
 
-def gradient_buffers(ws, dsigma, want_gradient, want_xsph):
+def gradient_buffers(ws, dsigma, want_gradient, want_xsph, single=False):
     """The `out` of `leaf_gradient` in the workspace, with dsigma the continuity rate's array:
-    (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row when not wanted."""
+    (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row when not wanted; vol in the
+    pair precision (single: float32)."""
     n = dsigma.size
     return (dsigma, ws.array("div", n), ws.array("vgrad", n if want_gradient else 1, (2, 2)),
-            ws.array("xsph", n if want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32), ws.array("vol", n))
+            ws.array("xsph", n if want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
+            ws.array("vol", n, dtype=np.float32 if single else np.float64))
 
 
-def force_options(params, gradv, tinv):
+def pair_positions(params, ws, x, y):
+    """The positions the pair passes read, (x, y, lo): (x, y, None) in float64; with
+    params.single the float32 split of `single.positions`."""
+    if params.single:
+        return single.positions(ws, x, y)
+    return x, y, None
+
+
+def pair_operand(params, ws, key, a):
+    """An array the pair passes read per neighbour: a itself, or with params.single its float32
+    copy (`single.single`, buffer key)."""
+    return single.single(ws, key, a) if params.single else a
+
+
+def force_options(params, gradv, tinv, ws=None):
     """The keyword arguments of `leaf_force` beyond the switch record: the kernel (compile-time:
     None is M4), the linearly exact velocity gradient for the reconstructed-jump viscosity, the
     nu of the pairwise shear form, the inverse moment matrices of the IAD0 pressure gradient
-    (None: off)."""
+    (None: off). ws: the workspace of the pair operands' float32 copies with params.single
+    (`pair_operand`); None: the float64 arrays as given."""
     visc = params.visc
-    return {"wendland": True if params.wendland else None, "gradv": gradv if visc.rav else None,
-            "pair_nu": params.nu if visc.pairwise else None, "tinv": tinv if params.iad else None,
+
+    def operand(key, a):
+        return a if ws is None else pair_operand(params, ws, key, a)
+    return {"wendland": True if params.wendland else None,
+            "gradv": operand("gradv", gradv) if visc.rav else None,
+            "pair_nu": params.nu if visc.pairwise else None,
+            "tinv": operand("tinv", tinv) if params.iad else None,
             "rav_eta_crit": visc.rav_eta_crit if visc.rav and visc.rav_eta_crit > 0.0 else None}
 
 
@@ -123,8 +146,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
-        sig_new = timer("leaf_density", leaf_density, x, y, m, h, nb.runs, need,
-                        out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland)
+        px, py, lo = pair_positions(params, ws, x, y)
+        sig_new = timer("leaf_density", leaf_density, px, py, pair_operand(params, ws, "m", m),
+                        pair_operand(params, ws, "h", h), nb.runs, need,
+                        out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland, lo=lo)
         if full:
             sigma = sig_new
         else:   # sigma = where(need, sig_new, sigma), in sigma's array (gas.sigma in summation)
@@ -165,9 +190,14 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if params.iad:   # the moment matrix of the integral approach; rows not evaluated: 0
         tmat = ws.array("tmat", n, (3,))
         tmat[:] = 0.0
+    # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`)
+    px, py, lo = pair_positions(params, ws, x, y)
+    pvx, pvy, pm, psig, ph = (pair_operand(params, ws, key, a)
+                              for key, a in (("vx", vx), ("vy", vy), ("m", m), ("sigma", sigma), ("h", h)))
     dsigma, div, vgrad, xsph, n_nb = timer(
-        "leaf_gradient", leaf_gradient, x, y, vx, vy, m, sigma, h, nb.runs, want_gradient, visc.xsph, need,
-        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph), wendland=wendland, cmat=cmat, tmat=tmat)
+        "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph, need,
+        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph, params.single), wendland=wendland,
+        cmat=cmat, tmat=tmat, lo=lo)
     if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
         zero_unless(need, div)
     if own is not None:   # the held rows' continuity rate: not evaluated, 0 (their XSPH sums are 0)
@@ -183,10 +213,11 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
     if force_rows is None:   # the held annuli need no force of their own (`physics/buffers.py`)
         force_rows = rows
-    ax, ay, vsig = timer("leaf_force", leaf_force, x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, nb.runs, visc,
+    ax, ay, vsig = timer("leaf_force", leaf_force, px, py, pvx, pvy, pm, psig, ph, pressure,
+                         pair_operand(params, ws, "div", div), tau, pair_operand(params, ws, "cs", cs), nb.runs, visc,
                          force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
-                                          ws.array("force_scratch", 5 * n).reshape(5, n)),
-                         **force_options(params, gradv, tinv))
+                                          ws.array("force_scratch", 5 * n, dtype=ph.dtype).reshape(5, n)),
+                         lo=lo, **force_options(params, gradv, tinv, ws))
     xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
     return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need,
                    nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv)

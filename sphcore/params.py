@@ -81,6 +81,7 @@ class RunParams:
     n_neighbours: float
     h_max: float
     sort_every: int          # global steps: evaluations per Hilbert sort (individual steps: every cycle)
+    single: bool             # float32 pair arithmetic in the SPH passes (sph/single.py)
     gas_softening: float     # planet potential softening felt by gas [Roche radii]
     delta: float             # softening of the gas force on a free planet [AU]
     planets: tuple           # PlanetParams, one per planet
@@ -147,7 +148,8 @@ class RunParams:
                    summation=c["sph"]["density"] == "summation", wendland=c["sph"]["kernel"] == "wendland_c4",
                    iad=c["sph"]["gradient"] == "iad0",
                    n_neighbours=float(c["sph"]["n_neighbours"]),
-                   h_max=float(c["sph"]["h_max"]), sort_every=int(c["sph"]["sort_every"]), gas_softening=c["gravity"]["gas_softening"],
+                   h_max=float(c["sph"]["h_max"]), sort_every=int(c["sph"]["sort_every"]),
+                   single=c["sph"]["pair_precision"] == "float32", gas_softening=c["gravity"]["gas_softening"],
                    delta=c["gravity"]["delta"], planets=planets, feels_gas=feels_gas, r_in=r_in, r_out=r_out,
                    edge_in=edge_in, edge_out=edge_out, integrator=integ, output=output, damping=damping,
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",

@@ -175,6 +175,8 @@ def test_scheme_switch():
         validate({"scheme": "mfm", "viscosity": {"rav": True}, **ref})
     with pytest.raises(ConfigError, match="mfm.slope_beta"):
         validate({"scheme": "mfm", "mfm": {"slope_beta": 0.5}, **ref})
+    with pytest.raises(ConfigError, match="sph.pair_precision"):   # float32 pair sums: SPH passes only
+        validate({"scheme": "mfm", "sph": {"pair_precision": "float32"}, **ref})
 
 
 def test_viscous_flux_is_nu_laplacian():

@@ -34,9 +34,9 @@ def test_wendland_c4_normalised_and_derivative():
         fd = (kernels.w_wc4(r + eps, h) - kernels.w_wc4(r - eps, h)) / (2 * eps)
         assert abs(kernels.dw_wc4(r, h) - fd) < 1e-7 * kernels.w_wc4(0.0, h) / h
         q = r / h
-        assert abs(kernels.SIGMA_WC4 / h ** 2 * kernels.w_c4_shape(q) - kernels.w_wc4(r, h)) < 1e-14
-        assert abs(kernels.SIGMA_WC4 / h ** 3 * kernels.dw_c4_shape(q) - kernels.dw_wc4(r, h)) < 1e-13
-    assert kernels.w_c4_shape(2.0) == 0.0 and kernels.dw_c4_shape(2.5) == 0.0
+        assert abs(kernels.SIGMA_WC4 / h ** 2 * kernels.w_c4_shape(q, np.float64) - kernels.w_wc4(r, h)) < 1e-14
+        assert abs(kernels.SIGMA_WC4 / h ** 3 * kernels.dw_c4_shape(q, np.float64) - kernels.dw_wc4(r, h)) < 1e-13
+    assert kernels.w_c4_shape(2.0, np.float64) == 0.0 and kernels.dw_c4_shape(2.5, np.float64) == 0.0
     # standard deviations per dimension (kernels docstring): 31/98 and 7/33 h^2
     assert abs(kernels.sigma_per_h("m4") ** 2 - 31 / 98) < 1e-10
     assert abs(kernels.sigma_per_h("wendland_c4") ** 2 - 7 / 33) < 1e-10

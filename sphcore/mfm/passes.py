@@ -47,7 +47,7 @@ def pair_kernel(r, sh, wendland):
         a = max(2.0 - q, 0.0)
         b = max(1.0 - q, 0.0)
         return SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
-    return SIGMA_WC4 * inv * inv * w_c4_shape(q)
+    return SIGMA_WC4 * inv * inv * w_c4_shape(q, np.float64)
 
 
 @njit(inline="always", cache=True)

@@ -101,22 +101,24 @@ def dw_kernel(kernel, r, h):
 
 
 @njit(inline="always", cache=True)
-def w_c4_shape(q):
+def w_c4_shape(q, t):
     """The leaf passes' branch-free Wendland C4 shape (exactly 0 for q >= 2), q = r / h_ij:
-    W(r, h_ij) = SIGMA_WC4 / h_ij^2 * (1 - q/2)_+^6 (1 + 3 q + 35/12 q^2). (The M4 shape,
+    W(r, h_ij) = SIGMA_WC4 / h_ij^2 * (1 - q/2)_+^6 (1 + 3 q + 35/12 q^2), in the scalar type t
+    of q (np.float64 or np.float32, the passes' pair precision). (The M4 shape,
     1/4 (2 - q)_+^3 - (1 - q)_+^3 with SIGMA_2D, is written inline in the passes.)"""
-    t = max(1.0 - 0.5 * q, 0.0)
-    t2 = t * t
-    return t2 * t2 * t2 * (1.0 + q * (3.0 + 35.0 / 12.0 * q))
+    s = max(t(1.0) - t(0.5) * q, t(0.0))
+    s2 = s * s
+    return s2 * s2 * s2 * (t(1.0) + q * (t(3.0) + t(35.0 / 12.0) * q))
 
 
 @njit(inline="always", cache=True)
-def dw_c4_shape(q):
+def dw_c4_shape(q, t):
     """d w_c4_shape / dq (0 for q >= 2): dW/dr (r, h_ij) = SIGMA_WC4 / h_ij^3 * dw_c4_shape
-    = -(14/3) q (1 + 5/2 q) (1 - q/2)_+^5 (M4: 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2 with SIGMA_2D)."""
-    t = max(1.0 - 0.5 * q, 0.0)
-    t2 = t * t
-    return -(14.0 / 3.0) * q * (1.0 + 2.5 * q) * t2 * t2 * t
+    = -(14/3) q (1 + 5/2 q) (1 - q/2)_+^5 (M4: 3 (1 - q)_+^2 - 3/4 (2 - q)_+^2 with SIGMA_2D),
+    in the scalar type t of q (`w_c4_shape`)."""
+    s = max(t(1.0) - t(0.5) * q, t(0.0))
+    s2 = s * s
+    return -t(14.0 / 3.0) * q * (t(1.0) + t(2.5) * q) * s2 * s2 * s
 
 
 def sigma_per_h(kernel):

@@ -21,10 +21,24 @@ from numba import njit, prange
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
 from .leafpass import FM, TINY, run_span
 
+U_SCALE = 64.0   # the signal term's mu / c_i is summed as (64 mu / c_i)^8 (exact scaling: a power of 2)
+
+
+@njit(inline="always", cache=True)
+def pair_offset(x, y, lo, i, j, xi, yi):
+    """r_i - r_j = (dx, dy) of pair (i, j), xi = x[i], yi = y[i]: with lo None the plain
+    difference; with lo (2, n) (float32: the positions are x + lo[0], y + lo[1], `single.py`)
+    (x_i - x_j) + (lo_i - lo_j): x_i - x_j is exact where x_j / 2 <= x_i <= 2 x_j (Sterbenz),
+    and near the axis x itself is small, so dx keeps float32's precision relative to dx (to
+    r_ij), not relative to x."""
+    if lo is None:
+        return xi - x[j], yi - y[j]
+    return (xi - x[j]) + (lo[0, i] - lo[0, j]), (yi - y[j]) + (lo[1, i] - lo[1, j])
+
 
 @njit(inline="always", cache=True)
 def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj10, gj11, c_ij, inv_s_ij,
-             alpha, beta, limiter, eta_crit):
+             alpha, beta, limiter, eta_crit, t):
     """Artificial viscosity on reconstructed velocity jumps for one pair (Rosswog 2015, MNRAS
     448, 3628, eqs. 19-23; Rosswog 2020 MAGMA2; Frontiere, Raskin & Owen 2017 CRKSPH).
 
@@ -47,7 +61,9 @@ def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj
     a particle-scale velocity jump is not reconstructed and is damped as by the standard AV.
     Pi_ij is symmetric in i, j (A -> 1/A leaves phi unchanged): momentum and angular momentum
     are conserved as by MG. Written with selects only (no branches), so the pair loop stays
-    vectorised. Returns (Pi_ij, mu_ij) (mu <= 0)."""
+    vectorised. t: the scalar type of the pair arithmetic (`leaf_density`), that of the
+    arguments (alpha and beta included). Returns (Pi_ij, mu_ij) (mu <= 0)."""
+    zero, one, half = t(0.0), t(1.0), t(0.5)
     gix = gi00 * dx + gi01 * dy
     giy = gi10 * dx + gi11 * dy
     gjx = gj00 * dx + gj01 * dy
@@ -58,21 +74,21 @@ def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj
     ssum = ai + aj
     # one division for either limiter: van Leer 4 A/(1+A)^2 = 4 a_i a_j / (a_i + a_j)^2,
     # minmod min(A, 1/A) = min(|a_i|, |a_j|) / max(|a_i|, |a_j|)
-    num = 4.0 * prod if limiter == 1 else min(abs(ai), abs(aj))
+    num = t(4.0) * prod if limiter == 1 else min(abs(ai), abs(aj))
     den = ssum * ssum if limiter == 1 else max(abs(ai), abs(aj))
-    phi = num / max(den, 1e-300)
-    phi = phi if prod > 0.0 else 0.0
-    phi = min(phi, 1.0) if limiter != 0 else 1.0
+    phi = num / max(den, t(1e-300))   # float32: a floor of 0, where prod > 0 keeps den > 0
+    phi = phi if prod > zero else zero
+    phi = min(phi, one) if limiter != 0 else one
     if eta_crit is not None:
-        e = (min(q, eta_crit) - eta_crit) / 0.2
+        e = (min(q, t(eta_crit)) - t(eta_crit)) / t(0.2)
         phi *= math.exp(-e * e)
-    vrx = dvx - 0.5 * phi * (gix + gjx)
-    vry = dvy - 0.5 * phi * (giy + gjy)
+    vrx = dvx - half * phi * (gix + gjx)
+    vry = dvy - half * phi * (giy + gjy)
     vdotr = vrx * dx + vry * dy
-    hij = 0.5 * sh
-    mu = hij * vdotr / (r2 + 0.01 * hij * hij)
-    approach = (vdotr < 0.0) & (r2 < sh * sh)
-    mu = mu if approach else 0.0
+    hij = half * sh
+    mu = hij * vdotr / (r2 + t(0.01) * hij * hij)
+    approach = (vdotr < zero) & (r2 < sh * sh)
+    mu = mu if approach else zero
     return (-alpha * c_ij * mu + beta * mu * mu) * inv_s_ij, mu
 
 
@@ -136,13 +152,19 @@ def inverse_moments(tmat, out=None):
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None):
+def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None, lo=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate); into out if given. wendland: None the M4 kernel, True Wendland C4
     (a compile-time choice: `wendland is None` is resolved by the argument's type, so the M4
     code is the same as without the option). runs: the run table (`leafpass.leaf_runs`) of
     `leaf_neighbours(..., halves=False)`, whose flagged candidate leaves are summed whole: the
-    longest runs, which this pass's wider vector loop prefers."""
+    longest runs, which this pass's wider vector loop prefers.
+
+    Precision: the pair arithmetic is in the dtype of h (float64, or float32 with the operands
+    of `single.pair_operands`, whose positions are x + lo[0], y + lo[1]: `single.py`); each
+    run's sum is in that dtype, the row's sum of its runs in float64."""
+    t = h.dtype.type   # the precision of the pair arithmetic
+    zero, one, two, quarter = t(0.0), t(1.0), t(2.0), t(0.25)
     n = x.size
     sigma = np.empty(n) if out is None else out
     for i in prange(n):
@@ -154,19 +176,20 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None):
         s = 0.0
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
             j0, nj = run_span(runs, i, k)
+            s_run = zero
             for jj in range(nj):
                 j = j0 + jj
-                dx = xi - x[j]
-                dy = yi - y[j]
+                dx, dy = pair_offset(x, y, lo, i, j, xi, yi)
                 r = math.sqrt(dx * dx + dy * dy)
-                inv = 2.0 / (hi + h[j])
+                inv = two / (hi + h[j])
                 q = r * inv
                 if wendland is None:
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
-                    s += m[j] * inv * inv * (0.25 * a * a * a - b * b * b)
+                    a = max(two - q, zero)
+                    b = max(one - q, zero)
+                    s_run += m[j] * inv * inv * (quarter * a * a * a - b * b * b)
                 else:
-                    s += m[j] * inv * inv * w_c4_shape(q)
+                    s_run += m[j] * inv * inv * w_c4_shape(q, t)
+            s += s_run
         if wendland is None:
             sigma[i] = SIGMA_2D * s
         else:
@@ -176,7 +199,7 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None):
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active=None,
-                  out=None, wendland=None, cmat=None, tmat=None):
+                  out=None, wendland=None, cmat=None, tmat=None, lo=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), shared with `leaf_force`.
@@ -196,6 +219,9 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
     Cabezon & Escartin 2012, A&A 538, A9, eq. 8; `inverse_moments`),
         T_i^{ab} = sum_j V_j (r_j - r_i)^a (r_j - r_i)^b W_ij,
     stored as xx, xy, yy (the IAD0 pressure force of `leaf_force`).
+
+    Precision: as in `leaf_density` (the dtype of h; vol of that dtype too); the outputs are
+    float64.
     """
     n = x.size
     if out is None:
@@ -204,13 +230,16 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
         vgrad = np.zeros((n, 2, 2)) if want_gradient else np.zeros((1, 2, 2))
         xsph = np.zeros((n, 2)) if want_xsph else np.zeros((1, 2))
         n_nb = np.empty(n, dtype=np.int32)
-        vol = np.empty(n)
+        vol = np.empty(n, dtype=h.dtype)
     else:
         dsigma, div, vgrad, xsph, n_nb, vol = out
         if active is not None or not want_gradient:
             vgrad[:] = 0.0   # rows not evaluated are 0, as in new arrays
         if active is not None or not want_xsph:
             xsph[:] = 0.0
+    t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
+    zero, one, two, three, quarter, q34 = t(0.0), t(1.0), t(2.0), t(3.0), t(0.25), t(0.75)
+    tiny, sig_m4, sig_c4 = t(TINY), t(SIGMA_2D), t(SIGMA_WC4)
     for i in prange(n):
         vol[i] = m[i] / sigma[i]
     for i in prange(n):
@@ -238,56 +267,80 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
         tyy = 0.0
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
             j0, nj = run_span(runs, i, k)
+            # the run's sums in the pair precision (added to the row's float64 sums after the run)
+            r_drate = zero
+            r_gxx = zero
+            r_gxy = zero
+            r_gyx = zero
+            r_gyy = zero
+            r_cx = zero
+            r_cy = zero
+            r_kxx = zero
+            r_kxy = zero
+            r_kyy = zero
+            r_txx = zero
+            r_txy = zero
+            r_tyy = zero
             for jj in range(nj):
                 j = j0 + jj
-                dx = xi - x[j]
-                dy = yi - y[j]
+                dx, dy = pair_offset(x, y, lo, i, j, xi, yi)
                 r2 = dx * dx + dy * dy
                 r = math.sqrt(r2)
                 sh = hi + h[j]
                 # one division gives 1/h_ij, 1/r and 1/(S_i + S_j); from r^2, beside the sqrt
-                rr = max(r, TINY * sh)
-                r2c = max(r2, (TINY * sh) * (TINY * sh))
+                rr = max(r, tiny * sh)
+                r2c = max(r2, (tiny * sh) * (tiny * sh))
                 ss = si + sigma[j]
-                d = 1.0 / (sh * r2c * ss)
-                inv = 2.0 * r2c * ss * d
+                d = one / (sh * r2c * ss)
+                inv = two * r2c * ss * d
                 q = r * inv
                 if wendland is None:
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
-                    fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * ss * d * rr)
+                    a = max(two - q, zero)
+                    b = max(one - q, zero)
+                    fac = sig_m4 * inv * inv * inv * (three * b * b - q34 * a * a) * (sh * ss * d * rr)
                 else:
-                    fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * ss * d * rr)
+                    fac = sig_c4 * inv * inv * inv * dw_c4_shape(q, t) * (sh * ss * d * rr)
                 dvx = vx[j] - vxi
                 dvy = vy[j] - vyi
                 mj = m[j]
-                drate -= (mj * fac) * (dvx * dx + dvy * dy)
+                r_drate -= (mj * fac) * (dvx * dx + dvy * dy)
                 cnt += 1 if r2 < sh * sh else 0
                 # the velocity gradient and the XSPH sums whether wanted or not (stored only when
                 # wanted): a run-time test inside the pair loop costs more than the sums
                 vj = vol[j] * fac
-                gxx += vj * dvx * dx
-                gxy += vj * dvx * dy
-                gyx += vj * dvy * dx
-                gyy += vj * dvy * dy
+                r_gxx += vj * dvx * dx
+                r_gxy += vj * dvx * dy
+                r_gyx += vj * dvy * dx
+                r_gyy += vj * dvy * dy
                 if cmat is not None:
-                    kxx -= vj * dx * dx
-                    kxy -= vj * dx * dy
-                    kyy -= vj * dy * dy
+                    r_kxx -= vj * dx * dx
+                    r_kxy -= vj * dx * dy
+                    r_kyy -= vj * dy * dy
                 if wendland is None:
-                    wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
+                    w = sig_m4 * inv * inv * (quarter * a * a * a - b * b * b)
                 else:
-                    wx = 2.0 * mj * (sh * r2c * d) * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
-                cx += wx * dvx
-                cy += wx * dvy
+                    w = sig_c4 * inv * inv * w_c4_shape(q, t)
+                wx = two * mj * (sh * r2c * d) * w
+                r_cx += wx * dvx
+                r_cy += wx * dvy
                 if tmat is not None:
-                    if wendland is None:
-                        wv = vol[j] * (SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b))
-                    else:
-                        wv = vol[j] * (SIGMA_WC4 * inv * inv * w_c4_shape(q))
-                    txx += wv * dx * dx
-                    txy += wv * dx * dy
-                    tyy += wv * dy * dy
+                    wv = vol[j] * w
+                    r_txx += wv * dx * dx
+                    r_txy += wv * dx * dy
+                    r_tyy += wv * dy * dy
+            drate += r_drate
+            gxx += r_gxx
+            gxy += r_gxy
+            gyx += r_gyx
+            gyy += r_gyy
+            cx += r_cx
+            cy += r_cy
+            kxx += r_kxx
+            kxy += r_kxy
+            kyy += r_kyy
+            txx += r_txx
+            txy += r_txy
+            tyy += r_tyy
         dsigma[i] = drate
         div[i] = -drate / si
         n_nb[i] = cnt - 1
@@ -312,7 +365,7 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active=None, out=None,
-               wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None):
+               wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None, lo=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
     runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), as in `leaf_gradient`.
@@ -341,27 +394,34 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
     T_i^{-1} from `inverse_moments`; antisymmetric in i, j (linear momentum to round-off), not
     central (angular momentum to the accuracy of the gradient). For an isotropic neighbourhood
     T^{-1} = I / sigma_W^2 and it is the standard force; in a disordered one its error for a
-    constant pressure is far smaller. The viscous terms keep grad W."""
+    constant pressure is far smaller. The viscous terms keep grad W.
+
+    Precision: as in `leaf_density`, the dtype of h, which the per-neighbour operands (x, y, vx,
+    vy, m, sigma, h, div, cs, gradv, tinv) and the scratch share (pressure and tau are read
+    only per particle, into the scratch); the outputs are float64."""
+    t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
+    zero, one, two, three, half, q34 = t(0.0), t(1.0), t(2.0), t(3.0), t(0.5), t(0.75)
+    tiny, sig_m4, sig_c4, soft = t(TINY), t(SIGMA_2D), t(SIGMA_WC4), t(0.01)
     want_shear = visc.shear
     want_bulk = visc.bulk
-    bulk_f = visc.bulk_f
     want_mg = visc.mg
-    mg_alpha = visc.mg_alpha
-    mg_beta = visc.mg_beta
-    rav_alpha = visc.rav_alpha
-    rav_beta = visc.rav_beta
+    mg_alpha = t(visc.mg_alpha)
+    mg_beta = t(visc.mg_beta)
+    rav_alpha = t(visc.rav_alpha)
+    rav_beta = t(visc.rav_beta)
     rav_limiter = visc.rav_limiter
     n = x.size
     if out is None:
         ax = np.empty(n)
         ay = np.empty(n)
         vsig = np.zeros(n)
-        scratch = np.empty((5, n))
+        scratch = np.empty((5, n), dtype=h.dtype)
     else:
         ax, ay, vsig, scratch = out
         if active is not None:
             vsig[:] = 0.0   # rows not evaluated are 0, as in a new array
-    # per particle: p / Sigma^2, 1 / Sigma and the stress components (contiguous)
+    # per particle: p / Sigma^2, 1 / Sigma and the stress components (contiguous, in the pair
+    # precision: scratch's dtype is h's)
     ps2 = scratch[0]
     inv_s = scratch[1]
     t0 = scratch[2]
@@ -373,7 +433,11 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
         t0[i] = tau[i, 0] if want_shear else 0.0
         t1[i] = tau[i, 1] if want_shear else 0.0
         t2[i] = tau[i, 2] if want_shear else 0.0
-    bulk16 = -bulk_f / 16.0 if want_bulk else 0.0   # 0: the bulk term adds exactly 0 (no branch in the pair loop)
+    # 0: the bulk term adds exactly 0 (no branch in the pair loop)
+    bulk16 = t(-visc.bulk_f / 16.0) if want_bulk else zero
+    pair_nu16 = zero
+    if pair_nu is not None:
+        pair_nu16 = t(16.0 * pair_nu)
     for i in prange(n):
         if active is not None and active[i] == 0:
             continue   # individual timesteps: row not evaluated (left unwritten)
@@ -390,18 +454,18 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
         ti1 = t1[i]
         ti2 = t2[i]
         csi = cs[i]
-        gi00 = 0.0
-        gi01 = 0.0
-        gi10 = 0.0
-        gi11 = 0.0
+        gi00 = zero
+        gi01 = zero
+        gi10 = zero
+        gi11 = zero
         if gradv is not None:
             gi00 = gradv[0, i]
             gi01 = gradv[1, i]
             gi10 = gradv[2, i]
             gi11 = gradv[3, i]
-        tix = 0.0
-        tixy = 0.0
-        tiy = 0.0
+        tix = zero
+        tixy = zero
+        tiy = zero
         if tinv is not None:
             tix = tinv[0, i]
             tixy = tinv[1, i]
@@ -410,105 +474,107 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
         ayi = 0.0
         vmax = 0.0
         s8 = 0.0
-        inv_csi = 1.0 / csi
+        inv_csi = t(U_SCALE) / csi   # u = 64 mu / c_i: u^8 stays normal in float32 down to mu ~ 3e-7 c_i
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
             j0, nj = run_span(runs, i, k)
+            # the run's sums in the pair precision (added to the row's float64 sums after the run)
+            r_ax = zero
+            r_ay = zero
+            r_vmax = zero
+            r_s8 = zero
             if want_mg:
                 for jj in range(nj):
                     j = j0 + jj
-                    dx = xi - x[j]
-                    dy = yi - y[j]
+                    dx, dy = pair_offset(x, y, lo, i, j, xi, yi)
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    inv = 2.0 / sh
+                    inv = two / sh
                     q = r * inv
                     if wendland is None:
-                        a = max(2.0 - q, 0.0)
-                        b = max(1.0 - q, 0.0)
-                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                        a = max(two - q, zero)
+                        b = max(one - q, zero)
+                        fac = sig_m4 * inv * inv * inv * (three * b * b - q34 * a * a) / max(r, tiny * sh)
                     else:
-                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
+                        fac = sig_c4 * inv * inv * inv * dw_c4_shape(q, t) / max(r, tiny * sh)
                     vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                    hij = 0.5 * sh
-                    mu = hij * vdotr / (r2 + 0.01 * hij * hij)
-                    c_ij = 0.5 * (csi + cs[j])
-                    pi_ij = (-mg_alpha * c_ij * mu + mg_beta * mu * mu) / (0.5 * (si + sigma[j]))
-                    approach = (vdotr < 0.0) & (r2 < sh * sh)
-                    pi_ij = pi_ij if approach else 0.0
-                    vmax = max(vmax, -mu if approach else 0.0)
+                    hij = half * sh
+                    mu = hij * vdotr / (r2 + soft * hij * hij)
+                    c_ij = half * (csi + cs[j])
+                    pi_ij = (-mg_alpha * c_ij * mu + mg_beta * mu * mu) / (half * (si + sigma[j]))
+                    approach = (vdotr < zero) & (r2 < sh * sh)
+                    pi_ij = pi_ij if approach else zero
+                    r_vmax = max(r_vmax, -mu if approach else zero)
                     g = m[j] * pi_ij * fac
-                    axi -= g * dx
-                    ayi -= g * dy
+                    r_ax -= g * dx
+                    r_ay -= g * dy
             if pair_nu is not None:
                 for jj in range(nj):
                     j = j0 + jj
-                    dx = xi - x[j]
-                    dy = yi - y[j]
+                    dx, dy = pair_offset(x, y, lo, i, j, xi, yi)
                     r2 = dx * dx + dy * dy
                     r = math.sqrt(r2)
                     sh = hi + h[j]
-                    inv = 2.0 / sh
+                    inv = two / sh
                     q = r * inv
                     if wendland is None:
-                        a = max(2.0 - q, 0.0)
-                        b = max(1.0 - q, 0.0)
-                        fac = SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) / max(r, TINY * sh)
+                        a = max(two - q, zero)
+                        b = max(one - q, zero)
+                        fac = sig_m4 * inv * inv * inv * (three * b * b - q34 * a * a) / max(r, tiny * sh)
                     else:
-                        fac = SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) / max(r, TINY * sh)
+                        fac = sig_c4 * inv * inv * inv * dw_c4_shape(q, t) / max(r, tiny * sh)
                     vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
-                    hij = 0.5 * sh
-                    g = m[j] * (16.0 * pair_nu / (si + sigma[j])) * vdotr / (r2 + 0.01 * hij * hij) * fac
-                    axi += g * dx
-                    ayi += g * dy
+                    hij = half * sh
+                    g = m[j] * (pair_nu16 / (si + sigma[j])) * vdotr / (r2 + soft * hij * hij) * fac
+                    r_ax += g * dx
+                    r_ay += g * dy
             for jj in range(nj):
                 j = j0 + jj
-                dx = xi - x[j]
-                dy = yi - y[j]
+                dx, dy = pair_offset(x, y, lo, i, j, xi, yi)
                 r2 = dx * dx + dy * dy
                 r = math.sqrt(r2)
                 sh = hi + h[j]
-                rr = max(r, TINY * sh)
-                r2c = max(r2, (TINY * sh) * (TINY * sh))
-                d = 1.0 / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
-                inv = 2.0 * r2c * d
+                rr = max(r, tiny * sh)
+                r2c = max(r2, (tiny * sh) * (tiny * sh))
+                d = one / (sh * r2c)            # one division: 1/h_ij and 1/r, beside the sqrt
+                inv = two * r2c * d
                 q = r * inv
                 # m_j (1/r) dW/dr: grad_i W_ij = (x_i - x_j) (1/r) dW/dr
                 if wendland is None:
-                    a = max(2.0 - q, 0.0)
-                    b = max(1.0 - q, 0.0)
-                    g = m[j] * SIGMA_2D * inv * inv * inv * (3.0 * b * b - 0.75 * a * a) * (sh * d * rr)
+                    a = max(two - q, zero)
+                    b = max(one - q, zero)
+                    g = m[j] * sig_m4 * inv * inv * inv * (three * b * b - q34 * a * a) * (sh * d * rr)
                 else:
-                    g = m[j] * SIGMA_WC4 * inv * inv * inv * dw_c4_shape(q) * (sh * d * rr)
+                    g = m[j] * sig_c4 * inv * inv * inv * dw_c4_shape(q, t) * (sh * d * rr)
                 if tinv is None:
                     coef = -(pi_s2 + ps2[j])
                 else:   # IAD0 pressure: m_j W_ij (p_i/S_i^2 T_i^-1 + p_j/S_j^2 T_j^-1) r_ij
-                    coef = 0.0
+                    coef = zero
                     if wendland is None:
-                        w_ij = m[j] * SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
+                        w_ij = m[j] * sig_m4 * inv * inv * (t(0.25) * a * a * a - b * b * b)
                     else:
-                        w_ij = m[j] * SIGMA_WC4 * inv * inv * w_c4_shape(q)
+                        w_ij = m[j] * sig_c4 * inv * inv * w_c4_shape(q, t)
                     pj_s2 = ps2[j]
-                    axi += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
-                    ayi += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
+                    r_ax += w_ij * (pi_s2 * (tix * dx + tixy * dy) + pj_s2 * (tinv[0, j] * dx + tinv[1, j] * dy))
+                    r_ay += w_ij * (pi_s2 * (tixy * dx + tiy * dy) + pj_s2 * (tinv[1, j] * dx + tinv[2, j] * dy))
                 # zeta_ij (div_i + div_j) / (S_i S_j), zeta_ij = f h_ij^2 (S_i + S_j)/2 (-div_ij),
                 # div_ij = (div_i + div_j)/2: = -f/16 (h_i + h_j)^2 (div_i + div_j)^2 (1/S_i + 1/S_j)
                 vdotr = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy
                 sdiv = divi + div[j]
                 dc = bulk16 * (sh * sdiv) * (sh * sdiv) * (inv_si + inv_s[j])
-                coef += dc if (vdotr < 0.0) & (sdiv < 0.0) else 0.0
+                coef += dc if (vdotr < zero) & (sdiv < zero) else zero
                 if gradv is not None:
                     pi_ij, mu = rav_pair(dx, dy, r2, q, sh, vxi - vx[j], vyi - vy[j], gi00, gi01, gi10, gi11,
                                          gradv[0, j], gradv[1, j], gradv[2, j], gradv[3, j],
-                                         0.5 * (csi + cs[j]), 0.5 * (inv_si + inv_s[j]), rav_alpha, rav_beta,
-                                         rav_limiter, rav_eta_crit)
+                                         half * (csi + cs[j]), half * (inv_si + inv_s[j]), rav_alpha, rav_beta,
+                                         rav_limiter, rav_eta_crit, t)
                     coef -= pi_ij
                     # signal term: (sum_j (mu_ij / c_i)^8)^(1/8) c_i, between max_j |mu_ij| and
                     # N_nb^(1/8) = 1.8 times it; a sum (not a max) keeps the loop vectorised
                     u = mu * inv_csi
                     u2 = u * u
                     u4 = u2 * u2
-                    s8 += u4 * u4
+                    r_s8 += u4 * u4
                 ex = coef * dx
                 ey = coef * dy
                 # the Flebbe stress (t0-t2 are 0 without shear: it adds exactly 0, with no test in the loop)
@@ -518,11 +584,15 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
                 tyy = ti2 + t2[j]
                 ex += cc * (txx * dx + txy * dy)
                 ey += cc * (txy * dx + tyy * dy)
-                axi += g * ex
-                ayi += g * ey
+                r_ax += g * ex
+                r_ay += g * ey
+            axi += r_ax
+            ayi += r_ay
+            vmax = max(vmax, r_vmax)
+            s8 += r_s8
         ax[i] = axi
         ay[i] = ayi
         if gradv is not None:
-            vmax = max(vmax, csi * math.sqrt(math.sqrt(math.sqrt(s8))))
+            vmax = max(vmax, csi * math.sqrt(math.sqrt(math.sqrt(s8))) / U_SCALE)   # exact: a power of 2
         vsig[i] = vmax
     return ax, ay, vsig
