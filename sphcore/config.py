@@ -89,9 +89,11 @@ DEFAULTS = {
         "sort_every": (4, int, "global steps: sort the particles along the Hilbert curve at every this many "
                                "evaluations (1: every one; the leaves barely spread in between); changes the "
                                "results at round-off only. Individual steps sort at every cycle start"),
-        "pair_precision": (("float64", "float32"), str, "arithmetic of the SPH pair sums: float32 operands (positions "
+        "pair_precision": (("float32", "float64"), str, "arithmetic of the SPH pair sums: float32 operands (positions "
                                                         "split in two floats) with per-run float32 sums and float64 row "
-                                                        "sums; the state stays float64 (docs/performance.md)"),
+                                                        "sums, 1.4x faster per step, the same accuracy as float64 "
+                                                        "(docs/performance.md); the state stays float64. The MFM "
+                                                        "passes are float64"),
     },
     "mfm": {
         "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
@@ -154,7 +156,7 @@ SCHEMES = {
     "paper": {},
     "quiet": {"viscosity": {"rav": True},
               "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
-    "mfm": {"mfm": {"enabled": True}, "viscosity": {"bulk": False, "xsph": False},
+    "mfm": {"mfm": {"enabled": True}, "viscosity": {"bulk": False, "xsph": False}, "sph": {"pair_precision": "float64"},
             "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
 }
 
@@ -274,11 +276,13 @@ def _check_physics(cfg):
         v = cfg["viscosity"]
         for field, on in (("viscosity.bulk", v["bulk"]), ("viscosity.xsph", v["xsph"]), ("viscosity.mg", v["mg"]),
                           ("viscosity.rav", v["rav"]), ("viscosity.shear_form", v["shear_form"] != "flebbe"),
-                          ("sph.gradient", cfg["sph"]["gradient"] != "standard"),
-                          ("sph.pair_precision", cfg["sph"]["pair_precision"] != "float64")):
+                          ("sph.gradient", cfg["sph"]["gradient"] != "standard")):
             if on:
                 raise ConfigError(f"{field}: an SPH term, not used with mfm.enabled (the MFM fluxes replace the SPH "
                                   f"force terms): turn it off")
+        if cfg["sph"]["pair_precision"] != "float64":
+            raise ConfigError("sph.pair_precision: the MFM passes compute in float64; set it to float64 with "
+                              "mfm.enabled (scheme: mfm does)")
         if cfg["mfm"]["slope_beta"] < 1.0:
             raise ConfigError(f"mfm.slope_beta: must be >= 1, got {cfg['mfm']['slope_beta']}")
         _positive(cfg, "mfm.pair_overshoot", allow_zero=True)

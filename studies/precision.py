@@ -16,7 +16,8 @@ then the table:
 
 The problems are those of studies/neighbours.py: the reference gap against the grid code
 (L1 and f_min at 20 orbits), the planet-free disc without held annuli (rms v_r/c_s at 10
-orbits, alpha_R over orbits 5-10), and the viscous ring with nu only under the default scheme
+orbits, its mean over the samples of orbits 5-10, which scatter by 0.005-0.01 about it, and
+alpha_R over orbits 5-10), and the viscous ring with nu only under the default scheme
 (nu_eff / nu0 from its spreading and L1 against the analytic profile at 6e5 s, 60 neighbours).
 Ring rows go to results/studies/precision_ring.jsonl. The summary gives, for every number,
 the two seeds of each precision, the float64 seeds' spread, and the float32 mean's distance from
@@ -69,11 +70,14 @@ def numbers():
             g = gaps.get(f"prec_{prec}_s{seed}")
             s20 = _snap(g, 20.0) if g else None
             f = free_disc(free_rows, f"prec_free_{prec}_s{seed}")
+            rms = [row["rms_max"] for row in free_rows
+                   if row["name"] == f"prec_free_{prec}_s{seed}" and 5.0 <= row["orbit"] <= 10.0]
             r = rings.get((prec, seed))
             for key, value in (("gap L1 at 20 orbits", s20["L1"] if s20 else nan),
                                ("gap f_min at 20 orbits", s20["f_min"] if s20 else nan),
                                ("gap CPU h", g["cpu_s"] / 3600 if g else nan),
                                ("free disc rms v_r/c_s at 10 orbits", f["rms10"] if f else nan),
+                               ("free disc rms v_r/c_s, mean of orbits 5-10", sum(rms) / len(rms) if rms else nan),
                                ("free disc alpha_R (5-10)", f["alpha_R"] if f else nan),
                                ("free disc CPU s per orbit", f["cpu_orbit"] if f else nan),
                                ("ring nu_eff/nu0", r["nu_eff"] if r else nan),
