@@ -64,9 +64,9 @@ def _err(a, b):
 def test_float32_pair_sums_match_float64():
     """Measured on this disc (the largest difference over the rms): Sigma 2.9e-7, the continuity
     rate 7.1e-6, the velocity gradient 2.9e-6, XSPH 8.4e-6, the hydrodynamic acceleration
-    4.9e-6 / 8.5e-6 (x / y) and the signal speed 9.6e-6. The bounds are ~10x that: float32's 6e-8 per operation, grown by the ~100-term sums and by
-    the cancellation in the continuity rate (div v of a shear flow is a difference of terms
-    ~30x larger than the result) and in the pressure force."""
+    4.9e-6 / 8.5e-6 (x / y) and the signal speed 9.6e-6. The bounds are ~10x that: float32's
+    6e-8 per operation, grown by the ~100-term sums and by the cancellation in the continuity
+    rate (div v of a shear flow is a small difference of large terms) and in the pressure force."""
     parts = _disc()
     a, b = _passes(*parts, f32=False), _passes(*parts, f32=True)
     bounds = {"sigma": 3e-6, "ds": 7e-5, "vgrad": 3e-5, "xsph": 8e-5, "ax": 8e-5, "ay": 8e-5, "vsig": 1e-4}
