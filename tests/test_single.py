@@ -11,22 +11,9 @@ from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
 from sphcore.sph import leafpass, passes, single
 from sphcore.sph.neighbours import morton_order
 from sphcore.workspace import Workspace
+from test_leafpass import _particles   # a Keplerian disc of 3000 particles with h varying 2x
 
 RAV = ViscositySwitches(shear=True, bulk=True, bulk_f=0.5, xsph=True, xsph_x=0.5, rav=True)
-
-
-def _disc(n=3000, seed=3):
-    """A Keplerian annulus with 1 % velocity noise and h varying by ~2x between neighbours."""
-    rng = np.random.default_rng(seed)
-    r = np.sqrt(rng.uniform(0.3, 1.0, n))
-    phi = rng.uniform(0, 2 * np.pi, n)
-    x, y = r * np.cos(phi), r * np.sin(phi)
-    order = morton_order(x, y)
-    x, y, r = x[order], y[order], r[order]
-    h = 0.03 * (1 + 0.8 * rng.random(n)) * r ** 0.5
-    vx = -y / r ** 1.5 + 0.01 * rng.standard_normal(n)
-    vy = x / r ** 1.5 + 0.01 * rng.standard_normal(n)
-    return x, y, vx, vy, np.full(n, 1.0 / n), h
 
 
 def _passes(x, y, vx, vy, m, h, f32):
@@ -63,13 +50,13 @@ def _err(a, b):
 
 def test_float32_pair_sums_match_float64():
     """Measured on this disc (the largest difference over the rms): Sigma 2.9e-7, the continuity
-    rate 7.1e-6, the velocity gradient 2.9e-6, XSPH 8.4e-6, the hydrodynamic acceleration
-    4.9e-6 / 8.5e-6 (x / y) and the signal speed 9.6e-6. The bounds are ~10x that: float32's
+    rate 1.8e-6, the velocity gradient 3.3e-6, XSPH 1.1e-6, the hydrodynamic acceleration
+    9.8e-6 / 4.0e-6 (x / y) and the signal speed 8.5e-7. The bounds are ~10x that: float32's
     6e-8 per operation, grown by the ~100-term sums and by the cancellation in the continuity
     rate (div v of a shear flow is a small difference of large terms) and in the pressure force."""
-    parts = _disc()
+    parts = _particles()
     a, b = _passes(*parts, f32=False), _passes(*parts, f32=True)
-    bounds = {"sigma": 3e-6, "ds": 7e-5, "vgrad": 3e-5, "xsph": 8e-5, "ax": 8e-5, "ay": 8e-5, "vsig": 1e-4}
+    bounds = {"sigma": 3e-6, "ds": 2e-5, "vgrad": 3e-5, "xsph": 1e-5, "ax": 1e-4, "ay": 1e-4, "vsig": 1e-5}
     errors = {k: _err(a[k], b[k]) for k in bounds}
     assert all(errors[k] < bounds[k] for k in bounds), errors
     assert all(v.dtype == np.float64 for v in b.values())
