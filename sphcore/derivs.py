@@ -83,30 +83,25 @@ def gradient_buffers(ws, dsigma, want_gradient, want_xsph, single=False):
             ws.array("vol", n, dtype=np.float32 if single else np.float64))
 
 
-def pair_positions(params, ws, x, y):
-    """The positions the pair passes read, (x, y, lo): (x, y, None) in float64; with
-    params.single the float32 split of `single.positions`."""
-    if params.single:
-        return single.positions(ws, x, y)
-    return x, y, None
+def operands(params, ws, full, cand):
+    """The pair passes' operands for candidates cand (`single.Operands`): float64, or with
+    params.single float32 copies, of every particle (full) or of the leaves that these
+    candidates let the passes read (`single.read_leaves`; a few active particles read a few)."""
+    leaves = None
+    if params.single and not full:
+        leaves = single.read_leaves(cand[0], cand[1], ws.array("read_leaves", cand[0].size - 1, dtype=np.uint8))
+    return single.Operands(params.single, ws, leaves)
 
 
-def pair_operand(params, ws, key, a):
-    """An array the pair passes read per neighbour: a itself, or with params.single its float32
-    copy (`single.single`, buffer key)."""
-    return single.single(ws, key, a) if params.single else a
-
-
-def force_options(params, gradv, tinv, ws=None):
+def force_options(params, gradv, tinv, operand=None):
     """The keyword arguments of `leaf_force` beyond the switch record: the kernel (compile-time:
     None is M4), the linearly exact velocity gradient for the reconstructed-jump viscosity, the
     nu of the pairwise shear form, the inverse moment matrices of the IAD0 pressure gradient
-    (None: off). ws: the workspace of the pair operands' float32 copies with params.single
-    (`pair_operand`); None: the float64 arrays as given."""
+    (None: off). operand: the `single.Operands` of the pass (None: the float64 arrays as given)."""
     visc = params.visc
-
-    def operand(key, a):
-        return a if ws is None else pair_operand(params, ws, key, a)
+    if operand is None:
+        def operand(key, a):
+            return a
     return {"wendland": True if params.wendland else None,
             "gradv": operand("gradv", gradv) if visc.rav else None,
             "pair_nu": params.nu if visc.pairwise else None,
@@ -146,9 +141,9 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
-        px, py, lo = pair_positions(params, ws, x, y)
-        sig_new = timer("leaf_density", leaf_density, px, py, pair_operand(params, ws, "m", m),
-                        pair_operand(params, ws, "h", h), nb.runs, need,
+        operand = operands(params, ws, full, cand)
+        px, py, lo = operand.positions(x, y)
+        sig_new = timer("leaf_density", leaf_density, px, py, operand("m", m), operand("h", h), nb.runs, need,
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland, lo=lo)
         if full:
             sigma = sig_new
@@ -191,8 +186,9 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         tmat = ws.array("tmat", n, (3,))
         tmat[:] = 0.0
     # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`)
-    px, py, lo = pair_positions(params, ws, x, y)
-    pvx, pvy, pm, psig, ph = (pair_operand(params, ws, key, a)
+    operand = operands(params, ws, full, cand)
+    px, py, lo = operand.positions(x, y)
+    pvx, pvy, pm, psig, ph = (operand(key, a)
                               for key, a in (("vx", vx), ("vy", vy), ("m", m), ("sigma", sigma), ("h", h)))
     dsigma, div, vgrad, xsph, n_nb = timer(
         "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph, need,
@@ -214,10 +210,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if force_rows is None:   # the held annuli need no force of their own (`physics/buffers.py`)
         force_rows = rows
     ax, ay, vsig = timer("leaf_force", leaf_force, px, py, pvx, pvy, pm, psig, ph, pressure,
-                         pair_operand(params, ws, "div", div), tau, pair_operand(params, ws, "cs", cs), nb.runs, visc,
+                         operand("div", div), tau, operand("cs", cs), nb.runs, visc,
                          force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n, dtype=ph.dtype).reshape(5, n)),
-                         lo=lo, **force_options(params, gradv, tinv, ws))
+                         lo=lo, **force_options(params, gradv, tinv, operand))
     xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
     return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need,
                    nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv)

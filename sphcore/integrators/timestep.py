@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..sph.leafpass import leaf_holds_active
+from ..sph.leafpass import bits_f64, f64_bits, leaf_holds_active
 
 
 @njit(parallel=True, cache=True)
@@ -35,6 +35,7 @@ def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, ou
 # ("ticks", 2^TICK_BITS per cycle), so synchronisation tests are exact.
 
 TICK_BITS = 48        # deepest possible rung (a particle may go below max_levels inside a cycle)
+TICK_RATIO = 2.0 ** TICK_BITS   # dt_max / dt at and beyond which a particle sits on rung TICK_BITS
 WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower than its neighbours'
 
 
@@ -51,35 +52,35 @@ def _nan_to_value(f, value):
     return f
 
 
+@njit(parallel=True, cache=True)
+def _rungs(dt, dt_max, out):
+    """The work of `rungs_for`, into out (int64, dt.size): k from the binary exponent of the
+    rounded dt_max / dt (no log2), then made exact against dt_max / 2^k (a power-of-two scaling,
+    exact): the rounding of one division moves k by at most one. Selects only (vectorised)."""
+    for i in prange(dt.size):
+        d = dt[i]
+        ratio = dt_max / d
+        bits = f64_bits(ratio)
+        e = ((bits >> 52) & 0x7FF) - 1022                 # ratio = f 2^e, f in [0.5, 1) (0 for a subnormal)
+        k = e - 1 if bits & 0xFFFFFFFFFFFFF == 0 else e   # ceil(log2 ratio) of the rounded ratio
+        k = max(0, min(TICK_BITS, k))
+        step = dt_max * bits_f64((1023 - k) << 52)        # dt_max / 2^k
+        up = (step > d) & (k < TICK_BITS)                 # the smallest k whose step fits
+        k = k + 1 if up else k
+        step = 0.5 * step if up else step
+        k = k - 1 if (2.0 * step <= d) & (k > 0) else k
+        ok = (d > 0.0) & (ratio < TICK_RATIO)             # else NaN, 0, negative, or below dt_max / 2^TICK_BITS
+        out[i] = k if ok else TICK_BITS
+    return out
+
+
 def rungs_for(dt, dt_max, ws=None):
-    """Smallest k >= 0 with dt_max / 2^k <= dt (elementwise; exact in floating point).
-    With a Workspace ws: the same numpy operations into its buffers (the result is the buffer
-    "rungs", valid until the next call with ws)."""
-    if ws is None:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = np.ceil(np.log2(dt_max / dt))
-        k = np.clip(np.nan_to_num(k, nan=TICK_BITS, posinf=TICK_BITS), 0, TICK_BITS).astype(np.int64)
-        k += (np.ldexp(dt_max, -k) > dt) & (k < TICK_BITS)   # log2 rounding
-        return k
-    n = dt.size
-    f = ws.array("rungs_float", n)
-    k = ws.array("rungs", n, dtype=np.int64)
-    minus_k = ws.array("rungs_minus", n, dtype=np.int64)
-    late, deep = ws.array("rungs_late", n, dtype=bool), ws.array("rungs_deep", n, dtype=bool)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(dt_max, dt, out=f)
-        np.log2(f, out=f)
-    np.ceil(f, out=f)
-    _nan_to_value(f, float(TICK_BITS))   # np.nan_to_num(f, nan=, posinf=TICK_BITS) without its masks
-    np.clip(f, 0, TICK_BITS, out=f)
-    np.copyto(k, f, casting="unsafe")
-    np.negative(k, out=minus_k)
-    np.ldexp(dt_max, minus_k, out=f)
-    np.greater(f, dt, out=late)
-    np.less(k, TICK_BITS, out=deep)
-    np.logical_and(late, deep, out=late)
-    np.add(k, late, out=k)
-    return k
+    """Smallest k in 0 ... TICK_BITS with dt_max / 2^k <= dt, elementwise and exact in floating
+    point (dt_max / 2^k is compared with dt, not rounded through log2); TICK_BITS where dt is not
+    positive (NaN, 0) or below dt_max / 2^TICK_BITS, 0 where dt >= dt_max (+inf included). With a
+    Workspace ws the result is its buffer "rungs" (valid until the next call with ws)."""
+    out = np.empty(dt.size, dtype=np.int64) if ws is None else ws.array("rungs", dt.size, dtype=np.int64)
+    return _rungs(dt, float(dt_max), out)
 
 
 def choose_dt_max(dt, max_levels, tries=8, ws=None):
