@@ -57,6 +57,21 @@ def test_rungs_fit_the_limits():
     assert np.sum(np.ldexp(1.0, k)) / dt_max <= np.sum(np.ldexp(1.0, rungs_for(dt, dt.max()))) / dt.max()
 
 
+def test_rungs_are_exact_at_powers_of_two_and_at_the_edges():
+    """dt_max / 2^k <= dt with the smallest such k, also where dt is a power of two times dt_max
+    or one float away (where a rounded dt_max / dt or log2 could move k by one); TICK_BITS for
+    dt that is NaN, 0, negative or below dt_max / 2^TICK_BITS, rung 0 for dt >= dt_max."""
+    dt_max = 0.37
+    p2 = np.ldexp(dt_max, -np.arange(TICK_BITS))
+    dt = np.concatenate([p2, np.nextafter(p2, 0.0), np.nextafter(p2, 1.0)])
+    k = rungs_for(dt, dt_max)
+    assert np.all(np.ldexp(dt_max, -k) <= dt)
+    assert np.all((np.ldexp(dt_max, 1 - k) > dt) | (k == 0))
+    assert np.array_equal(k[:TICK_BITS], np.arange(TICK_BITS))
+    edges = rungs_for(np.array([np.nan, 0.0, -1.0, np.ldexp(dt_max, -TICK_BITS - 1), np.inf, 2.0 * dt_max]), dt_max)
+    assert edges.tolist() == [TICK_BITS] * 4 + [0, 0]
+
+
 def test_neighbour_floor_is_the_fastest_candidate_rung_minus_the_lag():
     # 3 leaves; leaf 0 sees leaves 0 and 1, leaf 1 sees all, leaf 2 sees 1 and 2
     n = 3 * LEAF
