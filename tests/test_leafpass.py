@@ -228,6 +228,27 @@ def test_run_table_holds_the_flagged_halves_and_folds_long_rows():
             assert folded[i, 2 * leafpass.MAX_RUNS] == np.flatnonzero(spans[i]).max() + 1
         else:
             assert np.array_equal(cover[i], spans[i])
+    # random half flags on the real candidates (mostly at most leafpass.WORD_CANDIDATES of them,
+    # whose rows are built from bit masks; the others walk): the runs are the maximal stretches of
+    # flagged particles, and rows with more of them than a row holds are folded as above
+    assert 0.5 < np.mean(np.diff(cstart) <= leafpass.WORD_CANDIDATES) < 1.0
+    noisy = np.random.default_rng(7).integers(0, 4, flags.size).astype(np.uint8)
+    last = (n - 1) // LEAF
+    if n - last * LEAF <= HALF:   # the last leaf's second half is empty: never flagged (its box is empty)
+        for i in range(n):
+            c0 = cstart[i // LEAF]
+            row = noisy[_row(cstart, i):_row(cstart, i) + _n_c(cstart, i)]
+            row[cleaf[c0:c0 + row.size] == last] &= 1
+    table = leafpass.leaf_runs(cstart, cleaf, noisy, np.zeros_like(runs))
+    spans, cover = _reached(noisy, cstart, cleaf, n), _run_cover(table, n)
+    stretches = np.sum(spans & ~np.pad(spans, ((0, 0), (1, 0)))[:, :-1], axis=1)
+    assert (stretches > leafpass.MAX_RUNS).any() and (stretches <= leafpass.MAX_RUNS).any()
+    for i in range(n):
+        if stretches[i] > leafpass.MAX_RUNS:
+            assert table[i, 0] == leafpass.MAX_RUNS and not (spans[i] & ~cover[i]).any()
+            assert table[i, 2 * leafpass.MAX_RUNS] == np.flatnonzero(spans[i]).max() + 1
+        else:
+            assert table[i, 0] == stretches[i] and np.array_equal(cover[i], spans[i])
     active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
     part = leafpass.leaf_runs(cstart, cleaf, flags, np.full_like(runs, -1), active)
     assert (part[active == 0, 0] == 0).all()

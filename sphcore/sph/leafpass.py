@@ -40,6 +40,7 @@ KEEP = 128                              # candidate leaves per leaf kept from th
 RUN_WIDTH = 32                          # int32 per row of the run table (`leaf_runs`): a power of 2
 RUN_MASK = RUN_WIDTH - 1
 MAX_RUNS = (RUN_WIDTH - 2) // 2         # runs kept per row: the count, (s0, s1) per run, one spare
+WORD_CANDIDATES = 31                    # candidates whose 2 half-leaf bits fit one int64 (bit 63 kept clear)
 TINY = 1e-12                            # r floor [h_i + h_j]: grad W = dW/dr (r_i - r_j)/r is 0 at r = 0
 
 
@@ -56,6 +57,22 @@ def f64_bits(typingctx, x):
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.IntType(64))
     return types.int64(types.float64), codegen
+
+
+@intrinsic
+def trailing_zeros(typingctx, k):
+    """The number of trailing zero bits of a nonzero int64 k (LLVM cttz: one instruction)."""
+    def codegen(context, builder, signature, args):
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
+    return types.int64(types.int64), codegen
+
+
+@intrinsic
+def popcount(typingctx, k):
+    """The number of set bits of an int64 k (LLVM ctpop)."""
+    def codegen(context, builder, signature, args):
+        return builder.ctpop(args[0])
+    return types.int64(types.int64), codegen
 
 
 @intrinsic
@@ -258,11 +275,10 @@ def _folded_runs(flags, cands, out, n):
 
 
 @njit(inline="always", cache=True)
-def row_runs(fl, cands, out, n):
-    """The runs of one row into out (a row of the run table, `leaf_runs`) from its flags fl and
-    its leaf's candidate leaves. Without branches for a row of at most MAX_RUNS runs: the slots
-    are written modulo RUN_WIDTH, and a row that overflows is rebuilt by `_folded_runs`; the
-    spans as in `flagged_span`, with the last leaf's end clipped to n once."""
+def _row_runs_walk(fl, cands, out, n):
+    """`row_runs` for any number of candidates: a walk over them without branches (the slots are
+    written modulo RUN_WIDTH, and a row that overflows is rebuilt by `_folded_runs`); the spans
+    as in `flagged_span`, with the last leaf's end clipped to n once."""
     count = 0
     end = -1   # end of the current run
     for k in range(fl.size):
@@ -279,6 +295,49 @@ def row_runs(fl, cands, out, n):
     else:
         out[2 * count] = min(end, n)
         out[0] = count
+
+
+@njit(inline="always", cache=True)
+def row_runs(fl, cands, out, n):
+    """The runs of one row into out (a row of the run table, `leaf_runs`) from its flags fl and
+    its leaf's candidate leaves. A row of at most WORD_CANDIDATES candidates is built from bit
+    masks over its half leaves (units u = 2 k + s; a whole-leaf flag sets both bits):
+        F: unit u flagged,  A: unit u follows unit u - 1 in memory (s = 1 always; s = 0 when
+        candidate k is the leaf after candidate k - 1),
+        starts = F & ~((F << 1) & A),  ends = F & ~((F >> 1) & (A >> 1)),
+    both built in one vectorised loop over the candidates; then one step per run (the trailing
+    zeros of the masks), not one per candidate. Longer rows take the walk (`_row_runs_walk`),
+    rows of more than MAX_RUNS runs are folded (`_folded_runs`): the same runs either way."""
+    n_c = fl.size
+    if n_c > WORD_CANDIDATES:
+        _row_runs_walk(fl, cands, out, n)
+        return
+    flagged = np.int64(0)
+    follows = np.int64(0)
+    for k in range(n_c):
+        prev = cands[k - 1] if k > 0 else -2
+        adjacent = np.int64(1) if cands[k] == prev + 1 else np.int64(0)
+        flagged |= np.int64(fl[k]) << (2 * k)
+        follows |= (adjacent | np.int64(2)) << (2 * k)
+    starts = flagged & ~((flagged << 1) & follows)
+    ends = flagged & ~((flagged >> 1) & (follows >> 1))
+    count = popcount(starts)
+    if count > MAX_RUNS:
+        _folded_runs(fl, cands, out, n)
+        return
+    out[0] = count
+    r = 0
+    while starts != 0:
+        u = trailing_zeros(starts)
+        out[1 + 2 * r] = cands[u >> 1] * LEAF + (u & 1) * HALF
+        starts &= starts - 1
+        r += 1
+    r = 0
+    while ends != 0:
+        u = trailing_zeros(ends)
+        out[2 + 2 * r] = min(n, cands[u >> 1] * LEAF + (u & 1) * HALF + HALF)
+        ends &= ends - 1
+        r += 1
 
 
 @njit(parallel=True, cache=True)
