@@ -73,14 +73,14 @@ def candidates(rows, x, y, h, slack, ws, timer=direct):
     return leaf_candidates(x, y, h, slack, walked, ws=ws)
 
 
-def gradient_buffers(ws, dsigma, want_gradient, want_xsph, single=False):
+def gradient_buffers(ws, dsigma, want_gradient, want_xsph, vol_dtype=np.float64):
     """The `out` of `leaf_gradient` in the workspace, with dsigma the continuity rate's array:
-    (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row when not wanted; vol in the
-    pair precision (single: float32)."""
+    (dsigma, div, vgrad, xsph, n_nb, vol); vgrad (xsph) of one row when not wanted; vol of
+    vol_dtype, the pair precision (that of the h the pass gets)."""
     n = dsigma.size
     return (dsigma, ws.array("div", n), ws.array("vgrad", n if want_gradient else 1, (2, 2)),
             ws.array("xsph", n if want_xsph else 1, (2,)), ws.array("n_nb", n, dtype=np.int32),
-            ws.array("vol", n, dtype=np.float32 if single else np.float64))
+            ws.array("vol", n, dtype=vol_dtype))
 
 
 def operands(params, ws, full, cand):
@@ -132,6 +132,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     h = smoothing_length(m, sigma, params.n_neighbours, params.h_max,
                          ws.array("h_first", n) if params.summation else gas.output("h", ws))
     need = None
+    operand = None   # the pair operands (`operands`), kept from the density pass while its candidates hold
     if params.summation:
         cand = candidates(rows, x, y, h, SLACK, ws, timer)
         # Sigma of the neighbours of active particles, with a margin for the growth of h
@@ -142,8 +143,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
         operand = operands(params, ws, full, cand)
-        px, py, lo = operand.positions(x, y)
-        sig_new = timer("leaf_density", leaf_density, px, py, operand("m", m), operand("h", h), nb.runs, need,
+        (px, py, lo), pm = operand.positions(x, y), operand("m", m)
+        sig_new = timer("leaf_density", leaf_density, px, py, pm, operand("h", h), nb.runs, need,
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland, lo=lo)
         if full:
             sigma = sig_new
@@ -185,14 +186,15 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if params.iad:   # the moment matrix of the integral approach; rows not evaluated: 0
         tmat = ws.array("tmat", n, (3,))
         tmat[:] = 0.0
-    # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`)
-    operand = operands(params, ws, full, cand)
-    px, py, lo = operand.positions(x, y)
-    pvx, pvy, pm, psig, ph = (operand(key, a)
-                              for key, a in (("vx", vx), ("vy", vy), ("m", m), ("sigma", sigma), ("h", h)))
+    # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`);
+    # positions and masses are those of the density pass unless its candidates were walked again
+    if operand is None or cand[0] is not cand_walk:
+        operand = operands(params, ws, full, cand)
+        (px, py, lo), pm = operand.positions(x, y), operand("m", m)
+    pvx, pvy, psig, ph = (operand(key, a) for key, a in (("vx", vx), ("vy", vy), ("sigma", sigma), ("h", h)))
     dsigma, div, vgrad, xsph, n_nb = timer(
         "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph, need,
-        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph, params.single), wendland=wendland,
+        out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph, ph.dtype), wendland=wendland,
         cmat=cmat, tmat=tmat, lo=lo)
     if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
         zero_unless(need, div)

@@ -40,19 +40,6 @@ WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower
 
 
 @njit(parallel=True, cache=True)
-def _nan_to_value(f, value):
-    """f[i] = value where f[i] is NaN or +inf, the largest negative float where -inf (in place;
-    as np.nan_to_num(f, copy=False, nan=value, posinf=value))."""
-    for i in prange(f.size):
-        v = f[i]
-        if v != v or v == np.inf:
-            f[i] = value
-        elif v == -np.inf:
-            f[i] = -1.7976931348623157e308
-    return f
-
-
-@njit(parallel=True, cache=True)
 def _rungs(dt, dt_max, out):
     """The work of `rungs_for`, into out (int64, dt.size): k from the binary exponent of the
     rounded dt_max / dt (no log2), then made exact against dt_max / 2^k (a power-of-two scaling,

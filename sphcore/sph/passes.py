@@ -161,7 +161,7 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None, lo=None
     longest runs, which this pass's wider vector loop prefers.
 
     Precision: the pair arithmetic is in the dtype of h (float64, or float32 with the operands
-    of `single.pair_operands`, whose positions are x + lo[0], y + lo[1]: `single.py`); each
+    of `single.Operands`, whose positions are x + lo[0], y + lo[1]: `single.py`); each
     run's sum is in that dtype, the row's sum of its runs in float64."""
     t = h.dtype.type   # the precision of the pair arithmetic
     zero, one, two, quarter = t(0.0), t(1.0), t(2.0), t(0.25)
