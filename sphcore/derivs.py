@@ -46,7 +46,8 @@ from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
 from .mfm.hydro import mfm_hydro
 from .pointwise import smoothing_length, zero_unless
-from .sph.leafpass import SLACK, active_leaves, leaf_candidates, leaf_neighbours, reuse_candidates, walked_leaves
+from .sph.leafpass import (SLACK, active_leaves, every_row, leaf_candidates, leaf_neighbours, reuse_candidates,
+                            walked_leaves)
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
 from .sph import single
@@ -144,7 +145,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
         operand = operands(params, ws, full, cand)
         (px, py, lo), pm = operand.positions(x, y), operand("m", m)
-        sig_new = timer("leaf_density", leaf_density, px, py, pm, operand("h", h), nb.runs, need,
+        sig_new = timer("leaf_density", leaf_density, px, py, pm, operand("h", h), nb.runs, every_row(need, n, ws),
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland, lo=lo)
         if full:
             sigma = sig_new
@@ -193,7 +194,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         (px, py, lo), pm = operand.positions(x, y), operand("m", m)
     pvx, pvy, psig, ph = (operand(key, a) for key, a in (("vx", vx), ("vy", vy), ("sigma", sigma), ("h", h)))
     dsigma, div, vgrad, xsph, n_nb = timer(
-        "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph, need,
+        "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph,
+        every_row(need, n, ws),
         out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph, ph.dtype), wendland=wendland,
         cmat=cmat, tmat=tmat, lo=lo)
     if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
@@ -213,7 +215,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         force_rows = rows
     ax, ay, vsig = timer("leaf_force", leaf_force, px, py, pvx, pvy, pm, psig, ph, pressure,
                          operand("div", div), tau, operand("cs", cs), nb.runs, visc,
-                         force_rows, out=(into("ax"), into("ay"), ws.array("vsig", n),
+                         every_row(force_rows, n, ws), out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n, dtype=ph.dtype).reshape(5, n)),
                          lo=lo, **force_options(params, gradv, tinv, operand))
     xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))

@@ -4,6 +4,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from ..sph.leafpass import every_row
 from .passes import N_GRAD, N_LIM, mfm_force, mfm_gradient
 
 
@@ -46,7 +47,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
              ws.array("mfm_grad", N_GRAD * n).reshape(N_GRAD, n), ws.array("mfm_alpha", N_LIM * n).reshape(N_LIM, n),
              ws.array("div", n), ws.array("n_nb", n, dtype=np.int32))
     omega, binv, grad, alpha, div, n_nb = timer("mfm_gradient", mfm_gradient, x, y, vx, vy, sigma, h, nb.runs,
-                                                mp.slope_beta, need, out=grads, wendland=wendland)
+                                                mp.slope_beta, every_row(need, n, ws), out=grads, wendland=wendland)
     if need is not None:
         div[need == 0] = 0.0
     want_shear = params.nu > 0.0
@@ -56,7 +57,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
     else:
         tau[:] = 0.0
     ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, nb.runs,
-                            mp.pair_overshoot, want_shear, force_rows,
+                            mp.pair_overshoot, want_shear, every_row(force_rows, n, ws),
                             out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
                             wendland=wendland, exact=True if mp.exact else None,
                             central=True if mp.central else None)

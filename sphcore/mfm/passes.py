@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM, bits_f64, f64_bits, run_span
+from ..sph.leafpass import FM, bits_f64, every_row, f64_bits, run_span
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
@@ -64,7 +64,6 @@ def slope_limit(grad_norm, dmax, dmin, r_face, beta):
     return max(lim, 0.0) / change
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
 def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wendland=None):
     """Per row i: omega_i, B_i = S_i^{-1} / omega_i, the least-squares gradients of Sigma, v_x,
     v_y (module docstring), their slope limiters (`slope_limit` with beta), the divergence
@@ -75,20 +74,24 @@ def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wend
     its rows are evaluated, the others are 0 (binv, grad, alpha) or left as they were."""
     n = x.size
     if out is None:
-        omega = np.zeros(n)
-        binv = np.zeros((3, n))
-        grad = np.zeros((N_GRAD, n))
-        alpha = np.zeros((N_LIM, n))
-        div = np.zeros(n)
-        n_nb = np.zeros(n, dtype=np.int32)
-    else:
-        omega, binv, grad, alpha, div, n_nb = out
-        if active is not None:
-            binv[:] = 0.0
-            grad[:] = 0.0
-            alpha[:] = 0.0
+        out = (np.zeros(n), np.zeros((3, n)), np.zeros((N_GRAD, n)), np.zeros((N_LIM, n)), np.zeros(n),
+               np.zeros(n, dtype=np.int32))
+    return _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, every_row(active, n), out, wendland)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active, out, wendland):
+    """The compiled work of `mfm_gradient`, every argument given (`leafpass.every_row`)."""
+    n = x.size
+    omega, binv, grad, alpha, div, n_nb = out
     for i in prange(n):
-        if active is not None and active[i] == 0:
+        if active[i] == 0:   # not evaluated: binv, grad, alpha 0
+            for k in range(3):
+                binv[k, i] = 0.0
+            for k in range(N_GRAD):
+                grad[k, i] = 0.0
+            for k in range(N_LIM):
+                alpha[k, i] = 0.0
             continue
         xi = x[i]
         yi = y[i]
@@ -194,7 +197,6 @@ def pair_limit(q_face, qi, qj, overshoot):
     return min(max(q_face, lo - d), hi + d)
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
 def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot,
               want_shear, active=None, out=None, wendland=None, exact=None, central=None):
     """Hydrodynamic acceleration of the MFM faces and the signal velocity.
@@ -230,14 +232,18 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
     keeps its matrix gradients)."""
     n = x.size
     if out is None:
-        ax = np.zeros(n)
-        ay = np.zeros(n)
-        vsig = np.zeros(n)
-        lgrad = np.empty((N_GRAD + 3, n))
-    else:
-        ax, ay, vsig, lgrad = out
-        if active is not None:
-            vsig[:] = 0.0
+        out = (np.zeros(n), np.zeros(n), np.zeros(n), np.empty((N_GRAD + 3, n)))
+    return _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear,
+                      every_row(active, n), out, wendland, exact, central)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear, active, out,
+               wendland, exact, central):
+    """The compiled work of `mfm_force`, every argument given (`leafpass.every_row`); the rows
+    not evaluated get vsig 0."""
+    n = x.size
+    ax, ay, vsig, lgrad = out
     tx = lgrad[N_GRAD]
     txy = lgrad[N_GRAD + 1]
     ty = lgrad[N_GRAD + 2]
@@ -248,7 +254,8 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
         txy[i] = tau[i, 1] if want_shear else 0.0
         ty[i] = tau[i, 2] if want_shear else 0.0
     for i in prange(n):
-        if active is not None and active[i] == 0:
+        if active[i] == 0:
+            vsig[i] = 0.0
             continue
         xi = x[i]
         yi = y[i]

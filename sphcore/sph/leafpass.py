@@ -83,6 +83,23 @@ def bits_f64(typingctx, k):
     return types.float64(types.int64), codegen
 
 
+def every_row(active, n, ws=None, name="every_row"):
+    """The `active` mask a compiled pass gets: active (uint8), or for an evaluation of every row
+    a mask of n ones (the workspace's buffer `name`, else a new array).
+
+    Why: numba compiles a function once for each combination of its argument types, an omitted
+    argument and None being types of their own, and the pair passes and `leaf_masks` take
+    several seconds each to compile (their parallel loops). Their public wrappers therefore hand
+    the compiled work every argument, None or not, and always a mask: the evaluations of every
+    row and of a few, the tests and the benchmarks all run one specialisation per option set
+    (the suite's compile time, every first run's too). Cost: one byte read per row."""
+    if active is not None:
+        return active
+    every = np.empty(n, dtype=np.uint8) if ws is None else ws.array(name, n, dtype=np.uint8)
+    every[:] = 1
+    return every
+
+
 @njit(parallel=True, cache=True)
 def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_buf, scratch, stacks):
     """The work of `leaf_candidates` in the buffers given (box_buf, walk_buf: >= 2 p2 rows; cstart:
@@ -108,7 +125,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
         buf = scratch[t]
         stack = stacks[t]
         for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
-            if leaves is not None and leaves[leaf] == 0:
+            if leaves[leaf] == 0:
                 continue   # cstart[leaf + 1] stays 0: no candidates
             c = _leaf_candidates(leaf, walk, p2, buf, stack, True)
             cstart[leaf + 1] = c
@@ -152,7 +169,8 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
     if cleaf_buf is None:
         cleaf_buf = ws.array("cand_cleaf", 40 * n_leaf, dtype=np.int64, headroom=0.25)
     cstart = ws.array("cand_cstart", n_leaf + 1, dtype=np.int64)
-    full, box, p2 = _candidates(x, y, h, slack, leaves, ws.array("cand_box", 2 * p2, (5,)),
+    full, box, p2 = _candidates(x, y, h, slack, every_row(leaves, n_leaf, ws, "cand_every"),
+                                 ws.array("cand_box", 2 * p2, (5,)),
                                  ws.array("cand_walk", 2 * p2, (5,)) if slack > 0.0 else ws.array("cand_walk", 1, (5,)),
                                  cstart, ws.array("cand_keep", n_leaf, (KEEP,), dtype=np.int64), cleaf_buf,
                                  ws.array("cand_scratch", threads, (p2,), dtype=np.int64),
@@ -388,7 +406,7 @@ def half_boxes(x, y, h, out):
 
 
 @njit(parallel=True, cache=True)
-def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, active=None):
+def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, active):
     """Which candidate leaves, or halves of them, each particle reaches. For particle i of leaf L
     (n_L candidates) and its candidate k, leaf K = cleaf[cstart[L] + k], the byte
     flags[LEAF cstart[L] + (i - LEAF L) n_L + k] has bit s (s = 0, 1) set when the particles
@@ -407,8 +425,6 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
     of the compilation)."""
     n = x.size
     n_leaf = cstart.size - 1
-    if active is not None:
-        flags[:] = 0
     n_chunk = (n_leaf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunk):
         cbox = scratch[get_thread_id()]   # the candidates' boxes, one row per box field
@@ -426,13 +442,14 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
                         cbox[f, k] = hbox[b, f]
                         cbox[5 + f, k] = hbox[b + 1, f]
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-                if active is not None and active[i] == 0:
+                row = LEAF * c0 + (i - leaf * LEAF) * n_c
+                if active[i] == 0:
+                    flags[row:row + n_c] = 0
                     runs[i, 0] = 0
                     continue
                 xi = x[i]
                 yi = y[i]
                 hi = h[i]
-                row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 if hbox is None:
                     for k in range(n_c):
                         flags[row + k] = BOTH_HALVES if box_reached(cbox, 0, k, xi, yi, hi) else 0
@@ -461,7 +478,6 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     The pair passes take `runs`. With a Workspace ws the flags and runs are its buffers (valid
     until its next `leaf_neighbours`)."""
     cstart, cleaf, box, p2 = cand
-    rows = () if active is None else (active,)
     if ws is None:
         ws = Workspace()
     threads = config.NUMBA_NUM_THREADS
@@ -471,4 +487,5 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     scratch = ws.array("flags_box", threads * 10 * width, headroom=0.25).reshape(threads, 10, width)
     hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,))) if halves else None
     runs = ws.array("runs", x.size, (RUN_WIDTH,), dtype=np.int32)
-    return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, *rows))
+    return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch,
+                                                 every_row(active, x.size, ws)))

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
-from .leafpass import FM, TINY, run_span
+from .leafpass import FM, TINY, every_row, run_span
 
 U_SCALE = 64.0   # the signal term's mu / c_i is summed as (64 mu / c_i)^8 (exact scaling: a power of 2)
 
@@ -151,7 +151,6 @@ def inverse_moments(tmat, out=None):
     return t
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
 def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None, lo=None):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (the self term is
     the j = i candidate); into out if given. wendland: None the M4 kernel, True Wendland C4
@@ -163,12 +162,18 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None, lo=None
     Precision: the pair arithmetic is in the dtype of h (float64, or float32 with the operands
     of `single.Operands`, whose positions are x + lo[0], y + lo[1]: `single.py`); each
     run's sum is in that dtype, the row's sum of its runs in float64."""
+    n = x.size
+    return _leaf_density(x, y, m, h, runs, every_row(active, n), np.empty(n) if out is None else out, wendland, lo)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def _leaf_density(x, y, m, h, runs, active, sigma, wendland, lo):
+    """The compiled work of `leaf_density`, every argument given (`leafpass.every_row`)."""
     t = h.dtype.type   # the precision of the pair arithmetic
     zero, one, two, quarter = t(0.0), t(1.0), t(2.0), t(0.25)
     n = x.size
-    sigma = np.empty(n) if out is None else out
     for i in prange(n):
-        if active is not None and active[i] == 0:
+        if active[i] == 0:
             continue   # individual timesteps: row not evaluated (left unwritten)
         xi = x[i]
         yi = y[i]
@@ -197,7 +202,6 @@ def leaf_density(x, y, m, h, runs, active=None, out=None, wendland=None, lo=None
     return sigma
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
 def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active=None,
                   out=None, wendland=None, cmat=None, tmat=None, lo=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
@@ -225,26 +229,38 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
     """
     n = x.size
     if out is None:
-        dsigma = np.empty(n)
-        div = np.empty(n)
-        vgrad = np.zeros((n, 2, 2)) if want_gradient else np.zeros((1, 2, 2))
-        xsph = np.zeros((n, 2)) if want_xsph else np.zeros((1, 2))
-        n_nb = np.empty(n, dtype=np.int32)
-        vol = np.empty(n, dtype=h.dtype)
-    else:
-        dsigma, div, vgrad, xsph, n_nb, vol = out
-        if active is not None or not want_gradient:
-            vgrad[:] = 0.0   # rows not evaluated are 0, as in new arrays
-        if active is not None or not want_xsph:
-            xsph[:] = 0.0
+        out = (np.empty(n), np.empty(n), np.empty((n if want_gradient else 1, 2, 2)),
+               np.empty((n if want_xsph else 1, 2)), np.empty(n, dtype=np.int32), np.empty(n, dtype=h.dtype))
+    if not want_gradient:
+        out[2][:] = 0.0
+    if not want_xsph:
+        out[3][:] = 0.0
+    return _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, every_row(active, n), out,
+                          wendland, cmat, tmat, lo)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active, out, wendland, cmat, tmat, lo):
+    """The compiled work of `leaf_gradient`, every argument given (`leafpass.every_row`); the rows not
+    evaluated get vgrad and xsph 0 (as in new arrays)."""
+    n = x.size
+    dsigma, div, vgrad, xsph, n_nb, vol = out
     t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
     zero, one, two, three, quarter, q34 = t(0.0), t(1.0), t(2.0), t(3.0), t(0.25), t(0.75)
     tiny, sig_m4, sig_c4 = t(TINY), t(SIGMA_2D), t(SIGMA_WC4)
     for i in prange(n):
         vol[i] = m[i] / sigma[i]
     for i in prange(n):
-        if active is not None and active[i] == 0:
-            continue   # individual timesteps: row not evaluated (left unwritten)
+        if active[i] == 0:   # individual timesteps: row not evaluated (left unwritten, vgrad and xsph 0)
+            if want_gradient:
+                vgrad[i, 0, 0] = 0.0
+                vgrad[i, 0, 1] = 0.0
+                vgrad[i, 1, 0] = 0.0
+                vgrad[i, 1, 1] = 0.0
+            if want_xsph:
+                xsph[i, 0] = 0.0
+                xsph[i, 1] = 0.0
+            continue
         xi = x[i]
         yi = y[i]
         vxi = vx[i]
@@ -363,7 +379,6 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
     return dsigma, div, vgrad, xsph, n_nb
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active=None, out=None,
                wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None, lo=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
@@ -399,6 +414,18 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
     Precision: as in `leaf_density`, the dtype of h, which the per-neighbour operands (x, y, vx,
     vy, m, sigma, h, div, cs, gradv, tinv) and the scratch share (pressure and tau are read
     only per particle, into the scratch); the outputs are float64."""
+    n = x.size
+    if out is None:
+        out = (np.empty(n), np.empty(n), np.empty(n), np.empty((5, n), dtype=h.dtype))
+    return _leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, every_row(active, n), out,
+                       wendland, gradv, pair_nu, tinv, rav_eta_crit, lo)
+
+
+@njit(parallel=True, fastmath=FM, cache=True)
+def _leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active, out, wendland, gradv, pair_nu,
+                tinv, rav_eta_crit, lo):
+    """The compiled work of `leaf_force`, every argument given (`leafpass.every_row`); the rows not
+    evaluated get vsig 0 (ax, ay left unwritten)."""
     t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
     zero, one, two, three, half, q34 = t(0.0), t(1.0), t(2.0), t(3.0), t(0.5), t(0.75)
     tiny, sig_m4, sig_c4, soft = t(TINY), t(SIGMA_2D), t(SIGMA_WC4), t(0.01)
@@ -411,15 +438,7 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
     rav_beta = t(visc.rav_beta)
     rav_limiter = visc.rav_limiter
     n = x.size
-    if out is None:
-        ax = np.empty(n)
-        ay = np.empty(n)
-        vsig = np.zeros(n)
-        scratch = np.empty((5, n), dtype=h.dtype)
-    else:
-        ax, ay, vsig, scratch = out
-        if active is not None:
-            vsig[:] = 0.0   # rows not evaluated are 0, as in a new array
+    ax, ay, vsig, scratch = out
     # per particle: p / Sigma^2, 1 / Sigma and the stress components (contiguous, in the pair
     # precision: scratch's dtype is h's)
     ps2 = scratch[0]
@@ -439,8 +458,9 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
     if pair_nu is not None:
         pair_nu16 = t(16.0 * pair_nu)
     for i in prange(n):
-        if active is not None and active[i] == 0:
-            continue   # individual timesteps: row not evaluated (left unwritten)
+        if active[i] == 0:   # individual timesteps: row not evaluated (ax, ay left unwritten)
+            vsig[i] = 0.0
+            continue
         xi = x[i]
         yi = y[i]
         vxi = vx[i]

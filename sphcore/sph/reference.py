@@ -17,7 +17,6 @@ from numba import njit, prange
 from .kernels import dw_kernel, w_kernel
 
 
-@njit(parallel=True, cache=True)
 def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsph, kernel=0):
     """Density sum, continuity rate, velocity divergence and gradient, XSPH correction
     (kernel: 0 M4, 1 Wendland C4, `kernels.KERNEL_IDS`).
@@ -30,6 +29,12 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
       xsph[i]      = sum_j 2 m_j/(sigma_i + sigma_j) (v_j - v_i) W_ij   (eq. 22 without x), if want_xsph
       n_nb[i]      = number of neighbours inside 2 h_ij
     """
+    return _gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsph, kernel)
+
+
+@njit(parallel=True, cache=True)
+def _gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsph, kernel):
+    """The compiled `gradient_pass` (kernel always given: one specialisation, `leafpass.every_row`)."""
     n = x.size
     sigma_sum = np.empty(n)
     dsigma = np.empty(n)
@@ -91,7 +96,6 @@ def gradient_pass(x, y, vx, vy, m, sigma, h, start, nbr, want_gradient, want_xsp
     return sigma_sum, dsigma, div, vgrad, xsph, n_nb
 
 
-@njit(parallel=True, cache=True)
 def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc, kernel=0):
     """Hydrodynamic acceleration of every particle (kernel: 0 M4, 1 Wendland C4).
 
@@ -105,6 +109,12 @@ def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, vi
                             mu_ij = h_ij v_ij.r_ij / (r_ij^2 + 0.01 h_ij^2) for v_ij.r_ij < 0
     Also returns the signal-velocity term max_j(|mu_ij|) used by the Courant limit.
     """
+    return _force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc, kernel)
+
+
+@njit(parallel=True, cache=True)
+def _force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, visc, kernel):
+    """The compiled `force_pass` (kernel always given: one specialisation, `leafpass.every_row`)."""
     want_shear = visc.shear
     want_bulk = visc.bulk
     bulk_f = visc.bulk_f
@@ -166,9 +176,14 @@ def force_pass(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, start, nbr, vi
     return ax, ay, vsig
 
 
-@njit(parallel=True, cache=True)
 def density_sum(x, y, m, h, start, nbr, kernel=0):
     """Summation density Sigma_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_ij) (kernel: 0 M4, 1 C4)."""
+    return _density_sum(x, y, m, h, start, nbr, kernel)
+
+
+@njit(parallel=True, cache=True)
+def _density_sum(x, y, m, h, start, nbr, kernel):
+    """The compiled `density_sum` (kernel always given: one specialisation, `leafpass.every_row`)."""
     n = x.size
     sigma = np.empty(n)
     for i in prange(n):
