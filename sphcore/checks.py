@@ -15,11 +15,18 @@ def count_nonfinite(a):
 
 
 @njit(parallel=True, cache=True)
-def count_nonfinite_where(a, cond):
-    """Number of NaN or inf values of a where cond (as np.sum(~np.isfinite(a[cond])))."""
+def count_unsound(x, y, vx, vy, sigma, h, dsigma, ax, ay, xsph_x, xsph_y, rows):
+    """Number of particles with a non-finite state (x, y, vx, vy, sigma, h), a non-positive
+    sigma, or, where rows[i] != 0, a non-finite derivative (dsigma, ax, ay, xsph_x, xsph_y):
+    the checks of `failure.check_finite` in one pass (the common case is 0)."""
     bad = 0
-    for i in prange(a.size):
-        bad += 1 if cond[i] and not math.isfinite(a[i]) else 0
+    for i in prange(x.size):
+        # & and |, not `and` / `or`: no branch, so the loop vectorises
+        state = (math.isfinite(x[i]) & math.isfinite(y[i]) & math.isfinite(vx[i]) & math.isfinite(vy[i])
+                 & math.isfinite(sigma[i]) & math.isfinite(h[i]) & (sigma[i] > 0.0))
+        deriv = (rows[i] == 0) | (math.isfinite(dsigma[i]) & math.isfinite(ax[i]) & math.isfinite(ay[i])
+                                  & math.isfinite(xsph_x[i]) & math.isfinite(xsph_y[i]))
+        bad += 0 if state & deriv else 1
     return bad
 
 

@@ -259,7 +259,9 @@ def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, i
         zero_unless(force_rows, ay)
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
-    timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay)
+    # on the rows kept: all, or the active ones (the others' ax, ay are scratch, not merged)
+    timer("gas_accel_from_bodies", gas_accel_from_bodies, x, y, bodies.x, bodies.y, bodies.m, eps2, ax, ay,
+          every_row(rows, n, ws))
     if params.indirect and not params.star_free:   # the star-centred frame's indirect term
         a_star = timer("star_acceleration", star_acceleration, bodies, x, y, m)
         ax -= a_star[0]

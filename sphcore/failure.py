@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from .checks import count_nonfinite, count_nonfinite_where, first_nonfinite, first_nonpositive, max_energy_ratio
+from .checks import count_nonfinite, count_unsound, first_nonfinite, first_nonpositive, max_energy_ratio
 from .physics.gravity import gas_accel_from_bodies
 from .physics.viscosity import FORCE_TERMS, only
-from .sph.leafpass import leaf_candidates, leaf_neighbours
+from .sph.leafpass import every_row, leaf_candidates, leaf_neighbours
 from .derivs import force_options
 from .sph.passes import leaf_force
 
@@ -40,13 +40,10 @@ def check_finite(sim, active=None):
     """Stop on a non-finite state or derivative (module docstring). active: only the rows of
     these particles have new derivatives (individual steps); the state is checked for all."""
     gas = sim.gas
-    bad = any(count_nonfinite(getattr(gas, name)) for name in STATE_FIELDS)
-    if not bad:
-        bad = any(count_nonfinite(getattr(gas, name)) if active is None else
-                  count_nonfinite_where(getattr(gas, name), active) for name in DERIVATIVE_FIELDS)
+    rows = every_row(None if active is None else active.view(np.uint8), gas.n, sim.ws, "check_rows")
+    bad = count_unsound(*(getattr(gas, name) for name in STATE_FIELDS + DERIVATIVE_FIELDS), rows)
     b = sim.bodies
-    if not bad and first_nonpositive(gas.sigma) < 0 and all(np.all(np.isfinite(getattr(b, k)))
-                                                           for k in ("ax", "ay", "x", "y")):
+    if not bad and all(np.all(np.isfinite(getattr(b, k))) for k in ("ax", "ay", "x", "y")):
         return
     for name in STATE_FIELDS + DERIVATIVE_FIELDS:
         a = getattr(gas, name)

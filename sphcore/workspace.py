@@ -33,9 +33,11 @@ class Workspace:
         """A view of n rows (shape (n, *tail)) of the buffer `name`; contents undefined.
 
         headroom: extra capacity (a fraction of n) on the first allocation, for sizes that vary."""
+        buf = self._buffers.get(name)
+        if buf is not None and buf.shape[0] >= n and buf.dtype == dtype and buf.shape[1:] == tail:
+            return buf[:n]   # the common case, checked first (an individual-step cycle asks ~2,000 times)
         tail = tuple(tail)
         dtype = np.dtype(dtype)
-        buf = self._buffers.get(name)
         if not self._fit(buf, n, tail, dtype):
             grow = GROWTH if buf is not None else headroom
             buf = np.empty((n + int(grow * n),) + tail, dtype=dtype)

@@ -1,7 +1,7 @@
 """The single-pass step checks (sphcore/checks.py) agree with the numpy expressions they replace."""
 import numpy as np
 
-from sphcore.checks import count_nonfinite, first_nonfinite, first_nonpositive, max_energy_ratio
+from sphcore.checks import count_nonfinite, count_unsound, first_nonfinite, first_nonpositive, max_energy_ratio
 
 
 def test_first_nonfinite_and_nonpositive_match_numpy():
@@ -16,6 +16,28 @@ def test_first_nonfinite_and_nonpositive_match_numpy():
     c = a.copy()
     c[[40, 600, 700]] = [0.0, -2.0, -2.0]
     assert first_nonpositive(c) == int(np.argmin(c)) == 600
+
+
+def test_unsound_count_is_the_numpy_expression():
+    # 6 state fields (sigma the 5th), 5 derivative fields checked only where rows != 0
+    rng = np.random.default_rng(5)
+    n = 2000
+    fields = [rng.random(n) + 0.5 for _ in range(11)]
+    rows = (rng.random(n) < 0.3).astype(np.uint8)
+
+    def expected(f):
+        state = np.all([np.isfinite(a) for a in f[:6]], axis=0) & (f[4] > 0.0)
+        deriv = (rows == 0) | np.all([np.isfinite(a) for a in f[6:]], axis=0)
+        return int(np.count_nonzero(~(state & deriv)))
+
+    assert count_unsound(*fields, rows) == expected(fields) == 0
+    inactive, active = np.flatnonzero(rows == 0)[:3], np.flatnonzero(rows)[:3]
+    for k, bad in ((0, np.nan), (5, np.inf), (4, 0.0), (4, -1.0), (7, np.nan), (10, -np.inf)):
+        f = [a.copy() for a in fields]
+        f[k][inactive] = bad
+        f[k][active[:2]] = bad
+        # a state field counts everywhere, a derivative only on the rows
+        assert count_unsound(*f, rows) == expected(f) == (2 if k >= 6 else 5), (k, bad)
 
 
 def test_energy_ratio_is_bitwise_the_numpy_expression():

@@ -29,18 +29,22 @@ from ..physics.sinks import roche_radii
 from ..pointwise import drift, masked_min, zero_unless
 from ..sph.neighbours import LEAF
 from .common import advance_sigma, dt_limits, kick
-from .timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for, wake_up
+from .timestep import (SUBSTEP_COST, TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for,
+                       wake_up)
 
 
 class Hierarchical:
     """The individual-step integrator (module docstring; interface: `sphcore.integrators`).
 
     wake_levels: a particle's rung may be at most this many levels slower than the fastest
-    rung among its candidate neighbours (a large value switches the wake-up off)."""
+    rung among its candidate neighbours (a large value switches the wake-up off). substep_cost:
+    the fixed cost of a substep in updates per particle, in the choice of the cycle length
+    (`timestep.choose_dt_max`; 0: the updates only)."""
     name = "individual"
 
-    def __init__(self, wake_levels=WAKE_LEVELS):
+    def __init__(self, wake_levels=WAKE_LEVELS, substep_cost=SUBSTEP_COST):
         self.wake_levels = wake_levels
+        self.substep_cost = substep_cost
         self.body_rung = 0   # rung of the free bodies in the current cycle
 
     def dt_limits(self, sim):
@@ -75,7 +79,7 @@ class Hierarchical:
             allv[:n] = dt
             allv[n] = dt_body
         failure.check_dt_floor(sim, float(allv.min()))
-        dt_max = choose_dt_max(allv, sim.params.integrator.max_levels, ws=ws)
+        dt_max = choose_dt_max(allv, sim.params.integrator.max_levels, ws=ws, substep_cost=self.substep_cost)
         rung = rungs_for(dt, dt_max, ws)
         floor = self._floor(sim, rung)
         gas.rung = np.maximum(rung, floor, out=self._rung_field(gas, ws))

@@ -37,6 +37,11 @@ def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, ou
 TICK_BITS = 48        # deepest possible rung (a particle may go below max_levels inside a cycle)
 TICK_RATIO = 2.0 ** TICK_BITS   # dt_max / dt at and beyond which a particle sits on rung TICK_BITS
 WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower than its neighbours'
+SUBSTEP_COST = 0.05   # the fixed work of one substep (O(N) predictions, kicks, rungs, the whole-disc parts
+                      # of an evaluation) in particle updates per particle, for `choose_dt_max`: the fit
+                      # of `benchmarks/rung_cost.py` (an evaluation's CPU against its active particles)
+                      # gives 0.06-0.11 at 16,000 particles (docs/performance.md, lever 31); the lower
+                      # end, so that the choice leans towards the updates
 
 
 @njit(parallel=True, cache=True)
@@ -70,23 +75,29 @@ def rungs_for(dt, dt_max, ws=None):
     return _rungs(dt, float(dt_max), out)
 
 
-def choose_dt_max(dt, max_levels, tries=8, ws=None):
+def choose_dt_max(dt, max_levels, tries=8, ws=None, substep_cost=SUBSTEP_COST):
     """Cycle length dt_max for per-particle limits dt (> 0): the one of
     dt_top * 2^(-j/tries), j = 0..tries-1, with dt_top = min(max dt, 2^max_levels min dt), that
-    minimises the updates per unit time sum_i 2^k_i / dt_max (so the rungs fit the actual spread
-    of dt instead of a power of two of the largest one). dt_max <= 2^max_levels min dt: every
-    particle fits in max_levels rungs at the start of the cycle. ws: a Workspace for the
-    temporaries (`rungs_for`). Infinite limits (the held annuli's, `common.particle_limits`) do
-    not count towards max dt: they would stretch the cycle to 2^max_levels min dt."""
+    minimises the cost per unit time
+        (sum_i 2^k_i + substep_cost N 2^max_i k_i) / dt_max,
+    the updates and the substeps of a cycle (so the rungs fit the actual spread of dt instead of
+    a power of two of the largest one, and a fastest rung that holds a few particles is not
+    opened when a slightly shorter cycle fits them one rung slower: it would double the
+    substeps, each of which has a fixed cost of O(N) work; substep_cost 0 counts the updates
+    only). dt_max <= 2^max_levels min dt: every particle fits in max_levels rungs at the start
+    of the cycle. ws: a Workspace for the temporaries (`rungs_for`). Infinite limits (the held
+    annuli's, `common.particle_limits`) do not count towards max dt: they would stretch the
+    cycle to 2^max_levels min dt."""
     lo = float(dt.min())
     hi = float(np.max(dt, where=np.isfinite(dt), initial=lo))
     top = min(hi, math.ldexp(lo, max_levels))
     best, best_rate = top, np.inf
+    per_substep = substep_cost * dt.size
     for j in range(tries):
         dm = top * 2.0 ** (-j / tries)
         k = rungs_for(dt, dm, ws)
         steps = np.ldexp(1.0, k) if ws is None else np.ldexp(1.0, k, out=ws.array("rungs_steps", k.size))
-        rate = float(np.sum(steps)) / dm
+        rate = (float(np.sum(steps)) + per_substep * math.ldexp(1.0, int(k.max()))) / dm
         if rate < best_rate:
             best, best_rate = dm, rate
     return best

@@ -17,15 +17,26 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..sph.leafpass import every_row
+
 BLOCK = 4096   # particles per partial sum of the gas-on-body reduction
 
 
+def gas_accel_from_bodies(x, y, bx, by, bm, eps2, ax, ay, rows=None):
+    """Add the acceleration of every body on every gas particle to (ax, ay) in place; with rows
+    (uint8) only on the rows with rows[i] != 0 (an evaluation of a few active particles keeps
+    only theirs), the others unchanged."""
+    _gas_accel_from_bodies(x, y, bx, by, bm, eps2, ax, ay, every_row(rows, x.size))
+
+
 @njit(parallel=True, cache=True)
-def gas_accel_from_bodies(x, y, bx, by, bm, eps2, ax, ay):
-    """Add the acceleration of every body on every gas particle to (ax, ay) in place."""
+def _gas_accel_from_bodies(x, y, bx, by, bm, eps2, ax, ay, rows):
+    """The compiled `gas_accel_from_bodies` (a row mask always given, `leafpass.every_row`)."""
     n = x.size
     nb = bx.size
     for i in prange(n):
+        if rows[i] == 0:
+            continue
         axi = 0.0
         ayi = 0.0
         for k in range(nb):

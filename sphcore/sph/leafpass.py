@@ -431,6 +431,13 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
         for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
+            if not leaf_holds_active(active, leaf, LEAF):   # no row of this leaf: its block of flags 0
+                i0 = leaf * LEAF
+                i1 = min(n, i0 + LEAF)
+                flags[LEAF * c0:LEAF * c0 + (i1 - i0) * n_c] = 0
+                for i in range(i0, i1):
+                    runs[i, 0] = 0
+                continue
             for k in range(n_c):
                 if hbox is None:
                     node = p2 + cleaf[c0 + k]
