@@ -38,10 +38,10 @@ TICK_BITS = 48        # deepest possible rung (a particle may go below max_level
 TICK_RATIO = 2.0 ** TICK_BITS   # dt_max / dt at and beyond which a particle sits on rung TICK_BITS
 WAKE_LEVELS = 2       # a particle's rung may be at most this many levels slower than its neighbours'
 SUBSTEP_COST = 0.05   # the fixed work of one substep (O(N) predictions, kicks, rungs, the whole-disc parts
-                      # of an evaluation) in particle updates per particle, for `choose_dt_max`: the fit
-                      # of `benchmarks/rung_cost.py` (an evaluation's CPU against its active particles)
-                      # gives 0.06-0.11 at 16,000 particles (docs/performance.md, lever 31); the lower
-                      # end, so that the choice leans towards the updates
+                      # of an evaluation) in particle updates per particle, for `choose_dt_max`: an
+                      # evaluation of 5 active particles of the figures gap run costs 0.06 N updates
+                      # (`benchmarks/small_evaluation.py`); 0.05, 0.1 and 0.15 choose the same cycles
+                      # over the run's first 3 orbits (docs/performance.md, lever 31)
 
 
 @njit(parallel=True, cache=True)
