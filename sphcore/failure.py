@@ -40,7 +40,7 @@ def check_finite(sim, active=None):
     """Stop on a non-finite state or derivative (module docstring). active: only the rows of
     these particles have new derivatives (individual steps); the state is checked for all."""
     gas = sim.gas
-    rows = every_row(None if active is None else active.view(np.uint8), gas.n, sim.ws, "check_rows")
+    rows = every_row(None if active is None else active.view(np.uint8), gas.n, sim.ws)
     bad = count_unsound(*(getattr(gas, name) for name in STATE_FIELDS + DERIVATIVE_FIELDS), rows)
     b = sim.bodies
     if not bad and all(np.all(np.isfinite(getattr(b, k))) for k in ("ax", "ay", "x", "y")):

@@ -18,6 +18,7 @@ copies are made for those leaves alone (the other entries keep stale values that
 import numpy as np
 from numba import njit, prange
 
+from .leafpass import every_row
 from .neighbours import LEAF
 
 
@@ -33,13 +34,13 @@ def read_leaves(cstart, cleaf, out):
 
 
 @njit(parallel=True, cache=True)
-def to_single(a, out, leaves=None):
-    """out[c, k] = float32(a[c, k]) for the rows (c, n) of a, every k, or with leaves (uint8 per
-    leaf of LEAF particles) the k of the marked leaves only."""
+def to_single(a, out, leaves):
+    """out[c, k] = float32(a[c, k]) for the rows (c, n) of a and the k of the leaves marked in
+    leaves (uint8 per leaf of LEAF particles; every leaf: `leafpass.every_row`)."""
     rows, n = a.shape
     n_leaf = (n + LEAF - 1) // LEAF
     for leaf in prange(n_leaf):
-        if leaves is not None and leaves[leaf] == 0:
+        if leaves[leaf] == 0:
             continue
         for c in range(rows):
             for k in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
@@ -48,13 +49,13 @@ def to_single(a, out, leaves=None):
 
 
 @njit(parallel=True, cache=True)
-def split_positions(x, y, hi_x, hi_y, lo, leaves=None):
-    """hi_x = float32(x), lo[0] = float32(x - hi_x), and the same for y into hi_y and lo[1]
-    (with leaves: for the marked leaves only, as in `to_single`)."""
+def split_positions(x, y, hi_x, hi_y, lo, leaves):
+    """hi_x = float32(x), lo[0] = float32(x - hi_x), and the same for y into hi_y and lo[1],
+    for the leaves marked in leaves (as in `to_single`)."""
     n = x.size
     n_leaf = (n + LEAF - 1) // LEAF
     for leaf in prange(n_leaf):
-        if leaves is not None and leaves[leaf] == 0:
+        if leaves[leaf] == 0:
             continue
         for k in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
             hx = np.float32(x[k])
@@ -68,10 +69,10 @@ def split_positions(x, y, hi_x, hi_y, lo, leaves=None):
 def single(ws, key, a, leaves=None):
     """A float32 copy of the C-contiguous float64 array a (n) or (c, n) (the particle index last),
     in the workspace buffer "f32_" + key (valid until the next call with that key); leaves: only
-    those leaves' entries (`to_single`)."""
+    those leaves' entries (`to_single`; None: every leaf)."""
     a2 = a.reshape(-1, a.shape[-1])
     out = ws.array("f32_" + key, a.size, dtype=np.float32).reshape(a2.shape)
-    return to_single(a2, out, leaves).reshape(a.shape)
+    return to_single(a2, out, _leaf_mask(leaves, a2.shape[1], ws)).reshape(a.shape)
 
 
 def positions(ws, x, y, leaves=None):
@@ -81,8 +82,14 @@ def positions(ws, x, y, leaves=None):
     hi_x = ws.array("f32_x", n, dtype=np.float32)
     hi_y = ws.array("f32_y", n, dtype=np.float32)
     lo = ws.array("f32_lo", 2 * n, dtype=np.float32).reshape(2, n)
-    split_positions(x, y, hi_x, hi_y, lo, leaves)
+    split_positions(x, y, hi_x, hi_y, lo, _leaf_mask(leaves, n, ws))
     return hi_x, hi_y, lo
+
+
+def _leaf_mask(leaves, n, ws):
+    """leaves, or every leaf of n particles marked (`leafpass.every_row`: one compiled copy kernel
+    for full and partial evaluations)."""
+    return every_row(leaves, (n + LEAF - 1) // LEAF, ws, "f32_every")
 
 
 class Operands:
