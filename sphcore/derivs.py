@@ -71,7 +71,7 @@ def candidates(rows, x, y, h, slack, ws, timer=direct):
     first = leaf_candidates(x, y, h, slack, active_leaves(rows, LEAF, ws.array("leaves_active", n_leaf, dtype=np.uint8)),
                             ws=ws)
     walked = walked_leaves(rows, first[0], first[1], LEAF, ws.array("leaves_walked", n_leaf, dtype=np.uint8))
-    return leaf_candidates(x, y, h, slack, walked, ws=ws)
+    return leaf_candidates(x, y, h, slack, walked, ws=ws, built=True)   # the first walk's tree
 
 
 def gradient_buffers(ws, dsigma, want_gradient, want_xsph, vol_dtype=np.float64):

@@ -158,11 +158,11 @@ def _reached(flags, cstart, cleaf, n):
 
 def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
     """Every pair inside the support (r_ij < h_i + h_j) lies in a candidate half leaf flagged for
-    i, in the half-leaf flags and in the whole-leaf ones, and flags built for some rows only equal
-    the full ones there (0 elsewhere)."""
+    i, in the half-leaf flags and in the whole-leaf ones, and flags and runs built for some rows
+    only equal the full ones there (the other rows are not written: the passes skip them)."""
     x, y, vx, vy, m, h = _particles(n=3000, seed=11)
     cand = leafpass.leaf_candidates(x, y, h)
-    cstart, cleaf, flags, _ = leafpass.leaf_neighbours(x, y, h, cand)
+    cstart, cleaf, flags, runs = leafpass.leaf_neighbours(x, y, h, cand)
     n = x.size
     reached = _reached(flags, cstart, cleaf, n)
     whole = _reached(leafpass.leaf_neighbours(x, y, h, cand, halves=False)[2].copy(), cstart, cleaf, n)
@@ -178,11 +178,11 @@ def test_leaf_flags_cover_every_neighbour_and_follow_the_active_rows():
     assert whole.sum() < 0.6 * candidates        # measured 0.45 on this set (seed 11)
     assert reached.sum() < 0.8 * whole.sum()     # measured 0.65 on this set
     active = (np.random.default_rng(3).random(n) < 0.3).astype(np.uint8)
-    part = leafpass.leaf_neighbours(x, y, h, cand, active)[2]
-    for i in range(n):
+    part = leafpass.leaf_neighbours(x, y, h, cand, active)
+    for i in np.flatnonzero(active):
         n_c, row = _n_c(cstart, i), _row(cstart, i)
-        want = flags[row:row + n_c] if active[i] else np.zeros(n_c, dtype=np.uint8)
-        assert np.array_equal(part[row:row + n_c], want)
+        assert np.array_equal(part.flags[row:row + n_c], flags[row:row + n_c])
+        assert np.array_equal(part.runs[i, :1 + 2 * runs[i, 0]], runs[i, :1 + 2 * runs[i, 0]])
 
 
 def _run_cover(runs, n):

@@ -26,9 +26,10 @@ from .. import failure
 from ..physics import buffers
 from ..physics.gravity import body_accelerations
 from ..physics.sinks import roche_radii
-from ..pointwise import drift, masked_min, zero_unless
+from ..pointwise import masked_min
 from ..sph.neighbours import LEAF
 from .common import advance_sigma, dt_limits, kick
+from .substep import active_rungs, closing_kicks, drift_and_predict, opening_steps, wake_mask
 from .timestep import (SUBSTEP_COST, TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for,
                        wake_up)
 
@@ -117,8 +118,6 @@ class Hierarchical:
                 t_next = min(t_next, (tnow // body_len + 1) * body_len)
             dt_sub = (t_next - tnow) * tick
             bh = 0.5 * dt_sub
-            drift(gas.x, dt_sub, gas.vx, gas.xsph_x, gas.x)   # x + dt (v + XSPH), in place
-            drift(gas.y, dt_sub, gas.vy, gas.xsph_y, gas.y)
             b.vx[free] += bh * b.ax[free]
             b.vy[free] += bh * b.ay[free]
             b.x[free] += dt_sub * b.vx[free]
@@ -126,21 +125,16 @@ class Hierarchical:
             tnow = t_next
             sim.t = t_start + dt_max if tnow == full_ticks else t_start + tnow * tick
             b.move_fixed(sim.t)
-            # velocities and Sigma at the current time: offset from the middle of each step,
-            # tau = (tnow - (t0 + t1) / 2) tick; v_pred = v + tau a
-            mid = np.add(gas.t0, gas.t1, out=ws.array("mid", n, dtype=np.int64))
-            tau = np.multiply(0.5, mid, out=ws.array("time_offset", n))
-            np.subtract(tnow, tau, out=tau)
-            np.multiply(tau, tick, out=tau)
-            vx_pred = np.multiply(tau, gas.ax, out=ws.array("vx_pred", n))
-            np.add(gas.vx, vx_pred, out=vx_pred)
-            vy_pred = np.multiply(tau, gas.ay, out=ws.array("vy_pred", n))
-            np.add(gas.vy, vy_pred, out=vy_pred)
+            # x += dt (v + XSPH); velocities and Sigma at the current time, offset from the middle
+            # of each step: tau = (tnow - (t0 + t1) / 2) tick; v_pred = v + tau a; active: t1 == tnow
+            vx_pred, vy_pred, tau = ws.array("vx_pred", n), ws.array("vy_pred", n), ws.array("time_offset", n)
+            active = ws.array("active", n, dtype=np.bool_)
+            n_active = drift_and_predict(tnow, tick, dt_sub, gas.t0, gas.t1, gas.x, gas.y, gas.vx, gas.vy, gas.xsph_x,
+                                         gas.xsph_y, gas.ax, gas.ay, vx_pred, vy_pred, tau, active)
             sig_pred = advance_sigma(summation, gas.sigma, gas.dsigma, tau, ws, ws.array("sig_pred", n))
             if gas.buffer is not None:   # the held annuli on their orbits now
                 buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),))
-            active = np.equal(gas.t1, tnow, out=ws.array("active", n, dtype=np.bool_))
-            if active.any():
+            if n_active:
                 d = sim.evaluate(vx_pred, vy_pred, sig_pred, active)
                 vx_pred, vy_pred = d.vx, d.vy
                 sim.counters.gradient_rows += d.rows
@@ -148,15 +142,11 @@ class Hierarchical:
                 body_accelerations(b, free, sim.params.delta, gas.x, gas.y, gas.m, roche_radii(sim.params, b))
             gas = sim.gas
             n = gas.n
-            n_active = int(np.count_nonzero(active))
             sim.counters.updates += n_active
             sim.counters.evaluations += 1
             # closing half kick of the active: half = where(active, tick (t1 - t0) / 2, 0)
-            span = np.subtract(gas.t1, gas.t0, out=ws.array("mid", n, dtype=np.int64))
-            half = np.multiply(0.5 * tick, span, out=ws.array("half", n))
-            zero_unless(active, half)
-            kick(gas.vx, half, gas.ax, ws)
-            kick(gas.vy, half, gas.ay, ws)
+            half = ws.array("half", n)
+            closing_kicks(tick, gas.t0, gas.t1, active, gas.vx, gas.vy, gas.ax, gas.ay, half)
             if not summation:   # sigma = where(active, advance(sigma, half), sigma)
                 np.copyto(gas.sigma, advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, ws.array("sig_adv", n)),
                           where=active)
@@ -191,35 +181,21 @@ class Hierarchical:
         tick = math.ldexp(sim.dt_next, -TICK_BITS)
         dt, _ = dt_limits(sim)
         failure.check_dt_floor(sim, masked_min(dt, active))
-        rung = self._rung_field(gas, ws)
-        rung[:] = gas.rung
         k_sync = TICK_BITS - ((tnow & -tnow).bit_length() - 1)   # slowest rung with a step starting now
-        # rung[active] = max(rungs_for(dt[active]), k_sync)
-        k = rungs_for(dt, sim.dt_next, ws)
-        np.maximum(k, k_sync, out=k)
-        np.copyto(rung, k, where=active)
+        # rung[active] = max(rungs_for(dt[active]), k_sync), then at least the neighbour floor:
+        # its step [tnow, tnow + length] and its opening half kick (`substep.opening_steps`)
+        rung = active_rungs(dt, sim.dt_next, k_sync, active, gas.rung, self._rung_field(gas, ws))
         floor = self._floor(sim, rung)
-        # rung[active] = max(rung, min(floor, TICK_BITS))[active]
-        np.minimum(floor, TICK_BITS, out=floor)
-        np.copyto(rung, np.maximum(rung, floor, out=floor), where=active)
-        length = np.subtract(TICK_BITS, rung, out=ws.array("length", n, dtype=np.int64))
-        np.left_shift(1, length, out=length)
-        np.copyto(gas.t0, tnow, where=active)
-        np.copyto(gas.t1, np.add(length, tnow, out=ws.array("t1_new", n, dtype=np.int64)), where=active)
-        half = np.multiply(0.5 * tick, length, out=ws.array("half", n))
-        zero_unless(active, half)
-        kick(gas.vx, half, gas.ax, ws)
-        kick(gas.vy, half, gas.ay, ws)
+        half = ws.array("half", n)
+        opening_steps(tnow, tick, floor, active, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.ax, gas.ay, half)
         summation = sim.params.summation
         if not summation:
             np.copyto(gas.sigma, advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, ws.array("sig_adv", n)),
                       where=active)
         # wake-up: the active particles' new rungs raise the floor of their inactive neighbours
         floor = self._floor(sim, rung)
-        np.minimum(floor, TICK_BITS, out=floor)
-        wake = np.greater(floor, rung, out=ws.array("wake", n, dtype=np.bool_))
-        np.logical_and(wake, np.logical_not(active, out=ws.array("inactive", n, dtype=np.bool_)), out=wake)
-        if wake.any():   # the step of a woken particle is cut at the next tick of its floor rung
+        wake = ws.array("wake", n, dtype=np.bool_)
+        if wake_mask(floor, rung, active, wake):   # the step of a woken particle is cut at the next tick of its floor rung
             cut = ws.array("wake_cut", n)
             woken = wake_up(wake, floor, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.x, gas.y, gas.ax, gas.ay,
                             tnow, tick, cut)

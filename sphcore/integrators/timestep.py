@@ -44,25 +44,31 @@ SUBSTEP_COST = 0.05   # the fixed work of one substep (O(N) predictions, kicks, 
                       # over the run's first 3 orbits (docs/performance.md, lever 31)
 
 
+@njit(inline="always", cache=True)
+def rung_of(d, dt_max):
+    """The rung of one limit d in a cycle of dt_max (`rungs_for`): k from the binary exponent of
+    the rounded dt_max / d (no log2), then made exact against dt_max / 2^k (a power-of-two
+    scaling, exact): the rounding of one division moves k by at most one. Selects only
+    (vectorised)."""
+    ratio = dt_max / d
+    bits = f64_bits(ratio)
+    e = ((bits >> 52) & 0x7FF) - 1022                 # ratio = f 2^e, f in [0.5, 1) (0 for a subnormal)
+    k = e - 1 if bits & 0xFFFFFFFFFFFFF == 0 else e   # ceil(log2 ratio) of the rounded ratio
+    k = max(0, min(TICK_BITS, k))
+    step = dt_max * bits_f64((1023 - k) << 52)        # dt_max / 2^k
+    up = (step > d) & (k < TICK_BITS)                 # the smallest k whose step fits
+    k = k + 1 if up else k
+    step = 0.5 * step if up else step
+    k = k - 1 if (2.0 * step <= d) & (k > 0) else k
+    ok = (d > 0.0) & (ratio < TICK_RATIO)             # else NaN, 0, negative, or below dt_max / 2^TICK_BITS
+    return k if ok else TICK_BITS
+
+
 @njit(parallel=True, cache=True)
 def _rungs(dt, dt_max, out):
-    """The work of `rungs_for`, into out (int64, dt.size): k from the binary exponent of the
-    rounded dt_max / dt (no log2), then made exact against dt_max / 2^k (a power-of-two scaling,
-    exact): the rounding of one division moves k by at most one. Selects only (vectorised)."""
+    """The work of `rungs_for`, into out (int64, dt.size): `rung_of` per limit."""
     for i in prange(dt.size):
-        d = dt[i]
-        ratio = dt_max / d
-        bits = f64_bits(ratio)
-        e = ((bits >> 52) & 0x7FF) - 1022                 # ratio = f 2^e, f in [0.5, 1) (0 for a subnormal)
-        k = e - 1 if bits & 0xFFFFFFFFFFFFF == 0 else e   # ceil(log2 ratio) of the rounded ratio
-        k = max(0, min(TICK_BITS, k))
-        step = dt_max * bits_f64((1023 - k) << 52)        # dt_max / 2^k
-        up = (step > d) & (k < TICK_BITS)                 # the smallest k whose step fits
-        k = k + 1 if up else k
-        step = 0.5 * step if up else step
-        k = k - 1 if (2.0 * step <= d) & (k > 0) else k
-        ok = (d > 0.0) & (ratio < TICK_RATIO)             # else NaN, 0, negative, or below dt_max / 2^TICK_BITS
-        out[i] = k if ok else TICK_BITS
+        out[i] = rung_of(dt[i], dt_max)
     return out
 
 
@@ -143,6 +149,17 @@ def candidate_position(cleaf, c0, c1, leaf):
     return lo if lo < c1 and cleaf[lo] == leaf else -1
 
 
+@njit(cache=True)
+def leaves_holding(active, n_leaf, leaf_size):
+    """uint8 per leaf (a new array): does the leaf hold a particle with active[i] != 0? The leaf
+    tests of `needed_rows_box` and `neighbour_rows` read it once per candidate instead of
+    scanning the leaf's particles each time."""
+    holds = np.empty(n_leaf, dtype=np.uint8)
+    for leaf in range(n_leaf):
+        holds[leaf] = 1 if leaf_holds_active(active, leaf, leaf_size) else 0
+    return holds
+
+
 @njit(parallel=True, cache=True)
 def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, out=None):
     """uint8 mask of the particles j within reach (hmax_L + h_j) of the box of a leaf L that
@@ -162,6 +179,7 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
     n_leaf = cstart.size - 1
     if out is None:
         out = np.empty(n, dtype=np.uint8)
+    holds = leaves_holding(active, n_leaf, leaf_size)
     for other in prange(n_leaf):
         j0 = other * leaf_size
         j1 = min(n, j0 + leaf_size)
@@ -169,7 +187,7 @@ def needed_rows_box(active, x, y, h, cstart, cleaf, box, p2, leaf_size, reach, o
             out[j] = 0
         for c in range(cstart[other], cstart[other + 1]):
             leaf = cleaf[c]
-            if not leaf_holds_active(active, leaf, leaf_size):
+            if not holds[leaf]:
                 continue
             bl = p2 + leaf
             bx0 = box[bl, 0]
@@ -212,6 +230,7 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
     if out is None:
         out = np.empty(n, dtype=np.uint8)
     grow = 1.0 + NEIGHBOUR_MARGIN
+    holds = leaves_holding(rows, n_leaf, leaf_size)
     for other in prange(n_leaf):
         j0 = other * leaf_size
         j1 = min(n, j0 + leaf_size)
@@ -223,6 +242,8 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
             continue
         for c in range(cstart[other], cstart[other + 1]):
             leaf = cleaf[c]
+            if not holds[leaf]:   # no row in leaf: nothing to test
+                continue
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
             k = candidate_position(cleaf, c0, c0 + n_c, other) - c0

@@ -101,20 +101,27 @@ def every_row(active, n, ws=None, name="every_row"):
 
 
 @njit(parallel=True, cache=True)
-def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_buf, scratch, stacks):
+def _candidates(x, y, h, slack, leaves, built, box_buf, walk_buf, cstart, keep, cleaf_buf, scratch, stacks):
     """The work of `leaf_candidates` in the buffers given (box_buf, walk_buf: >= 2 p2 rows; cstart:
     n_leaf + 1; keep: (n_leaf, KEEP); scratch: (threads, p2) and stacks: (threads, MAX_DEPTH),
-    one row per thread). Returns (full, box, p2): cleaf is full[:cstart[n_leaf]], where full is
-    cleaf_buf if it is large enough, else a new array with 25 % headroom."""
+    one row per thread). built: box_buf (and walk_buf, with slack) already hold the tree of these
+    x, y, h and slack (a second walk with the same h). Returns (full, box, p2): cleaf is
+    full[:cstart[n_leaf]], where full is cleaf_buf if it is large enough, else a new array with
+    25 % headroom."""
     n = x.size
-    box, p2 = build_tree(x, y, h, box_buf)
+    if built:
+        p2 = tree_size(n)[1]
+        box = box_buf[:2 * p2]
+    else:
+        box, p2 = build_tree(x, y, h, box_buf)
     walk = box
     if slack > 0.0:
         walk = walk_buf[:box.shape[0]]
-        for k in prange(box.shape[0]):
-            for f in range(4):
-                walk[k, f] = box[k, f]
-            walk[k, 4] = box[k, 4] * (1.0 + slack)
+        if not built:
+            for k in prange(box.shape[0]):
+                for f in range(4):
+                    walk[k, f] = box[k, f]
+                walk[k, 4] = box[k, 4] * (1.0 + slack)
     n_leaf = tree_size(n)[0]
     n_chunk = (n_leaf + CHUNK - 1) // CHUNK
     cstart[:] = 0
@@ -151,7 +158,7 @@ def _candidates(x, y, h, slack, leaves, box_buf, walk_buf, cstart, keep, cleaf_b
     return full, box, p2
 
 
-def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
+def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None, built=False):
     """Candidate leaves of every leaf as CSR (cstart[n_leaf + 1], cleaf), the node boxes of the
     tree (`build_tree`, with h) and the number of leaves at the bottom level p2.
 
@@ -160,7 +167,9 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
     and the order of the sums are the same as with an exact walk. With `leaves` (uint8 per leaf)
     only the leaves with leaves[L] != 0 are walked (the others get no candidates): their lists
     are those of the full walk (individual timesteps, `walked_leaves`). With a `Workspace` ws
-    the arrays are its buffers (valid until the next call with the same ws), else new ones."""
+    the arrays are its buffers (valid until the next call with the same ws), else new ones;
+    built: ws holds the tree of its last call, made with the same x, y, h and slack (a second
+    walk of other leaves: the tree is not built again; a `NullWorkspace` builds it)."""
     if ws is None:
         ws = Workspace()
     n_leaf, p2 = tree_size(x.size)
@@ -169,7 +178,8 @@ def leaf_candidates(x, y, h, slack=0.0, leaves=None, ws=None):
     if cleaf_buf is None:
         cleaf_buf = ws.array("cand_cleaf", 40 * n_leaf, dtype=np.int64, headroom=0.25)
     cstart = ws.array("cand_cstart", n_leaf + 1, dtype=np.int64)
-    full, box, p2 = _candidates(x, y, h, slack, every_row(leaves, n_leaf, ws, "cand_every"),
+    built = built and ws.buffer("cand_box") is not None   # a workspace that keeps nothing: build it again
+    full, box, p2 = _candidates(x, y, h, slack, every_row(leaves, n_leaf, ws, "cand_every"), bool(built),
                                  ws.array("cand_box", 2 * p2, (5,)),
                                  ws.array("cand_walk", 2 * p2, (5,)) if slack > 0.0 else ws.array("cand_walk", 1, (5,)),
                                  cstart, ws.array("cand_keep", n_leaf, (KEEP,), dtype=np.int64), cleaf_buf,
@@ -416,10 +426,11 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
       hbox given: bit s when the box of half s (`half_boxes`) lies within h_i + hmax of that half.
     Box distance with exact boxes and h. The test is made once per particle and candidate
     (vectorised over the leaf's candidates, whose boxes are copied together first) and shared by
-    the passes that use the same h (`leaf_neighbours`); rows with active[i] == 0 are 0. Size:
-    LEAF bytes per candidate entry. With each row's flags its runs (`row_runs`, the table of
-    `leaf_runs`: int32 (n, RUN_WIDTH), r = 0 for rows not active), from the flags while they are
-    in cache. Written into flags (uint8, LEAF cstart[n_leaf]) and runs, with the
+    the passes that use the same h (`leaf_neighbours`). Rows with active[i] == 0 are not
+    written, flags or runs (the passes skip those rows, and so does `neighbour_rows`: an
+    evaluation of a few rows costs no pass over every row's flags). Size: LEAF bytes per
+    candidate entry. With each row's flags its runs (`row_runs`, the table of `leaf_runs`:
+    int32 (n, RUN_WIDTH)), from the flags while they are in cache. Written into flags (uint8, LEAF cstart[n_leaf]) and runs, with the
     per-thread box scratch (numba.config.NUMBA_NUM_THREADS, 10, >= `max_candidates`): the thread
     count is read by the caller, at run time (inside compiled and cached code it would be the one
     of the compilation)."""
@@ -431,12 +442,7 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
         for leaf in range(chunk * CHUNK, min(n_leaf, (chunk + 1) * CHUNK)):
             c0 = cstart[leaf]
             n_c = cstart[leaf + 1] - c0
-            if not leaf_holds_active(active, leaf, LEAF):   # no row of this leaf: its block of flags 0
-                i0 = leaf * LEAF
-                i1 = min(n, i0 + LEAF)
-                flags[LEAF * c0:LEAF * c0 + (i1 - i0) * n_c] = 0
-                for i in range(i0, i1):
-                    runs[i, 0] = 0
+            if not leaf_holds_active(active, leaf, LEAF):   # no row of this leaf: nothing written
                 continue
             for k in range(n_c):
                 if hbox is None:
@@ -451,8 +457,6 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
                 row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 if active[i] == 0:
-                    flags[row:row + n_c] = 0
-                    runs[i, 0] = 0
                     continue
                 xi = x[i]
                 yi = y[i]
