@@ -84,14 +84,18 @@ def gradient_buffers(ws, dsigma, want_gradient, want_xsph, vol_dtype=np.float64)
             ws.array("vol", n, dtype=vol_dtype))
 
 
-def operands(params, ws, full, cand):
-    """The pair passes' operands for candidates cand (`single.Operands`): float64, or with
-    params.single float32 copies, of every particle (full) or of the leaves that these
-    candidates let the passes read (`single.read_leaves`; a few active particles read a few)."""
-    leaves = None
-    if params.single and not full:
-        leaves = single.read_leaves(cand[0], cand[1], ws.array("read_leaves", cand[0].size - 1, dtype=np.uint8))
-    return single.Operands(params.single, ws, leaves)
+def read_leaves(ws, full, cand):
+    """The leaves whose particles the pair passes can read with candidates cand
+    (`single.read_leaves`; a few active particles read a few), None for every leaf (full)."""
+    if full:
+        return None
+    return single.read_leaves(cand[0], cand[1], ws.array("read_leaves", cand[0].size - 1, dtype=np.uint8))
+
+
+def operands(params, ws, read):
+    """The pair passes' operands (`single.Operands`): float64, or with params.single float32
+    copies, of every particle (read None) or of the leaves read (`read_leaves`)."""
+    return single.Operands(params.single, ws, read)
 
 
 def force_options(params, gradv, tinv, operand=None):
@@ -143,7 +147,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         if own is not None:   # no density row of a held particle: its Sigma is reset below
             need = own if need is None else np.logical_and(need, own, out=need)
         nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, False)
-        operand = operands(params, ws, full, cand)
+        read = read_leaves(ws, full, cand)
+        operand = operands(params, ws, read)
         (px, py, lo), pm = operand.positions(x, y), operand("m", m)
         sig_new = timer("leaf_density", leaf_density, px, py, pm, operand("h", h), nb.runs, every_row(need, n, ws),
                         out=into("sigma") if full else ws.array("sig_new", n), wendland=wendland, lo=lo)
@@ -190,26 +195,28 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`);
     # positions and masses are those of the density pass unless its candidates were walked again
     if operand is None or cand[0] is not cand_walk:
-        operand = operands(params, ws, full, cand)
+        read = read_leaves(ws, full, cand)
+        operand = operands(params, ws, read)
         (px, py, lo), pm = operand.positions(x, y), operand("m", m)
     pvx, pvy, psig, ph = (operand(key, a) for key, a in (("vx", vx), ("vy", vy), ("sigma", sigma), ("h", h)))
     dsigma, div, vgrad, xsph, n_nb = timer(
         "leaf_gradient", leaf_gradient, px, py, pvx, pvy, pm, psig, ph, nb.runs, want_gradient, visc.xsph,
         every_row(need, n, ws),
         out=gradient_buffers(ws, into("dsigma"), want_gradient, visc.xsph, ph.dtype), wendland=wendland,
-        cmat=cmat, tmat=tmat, lo=lo)
+        cmat=cmat, tmat=tmat, lo=lo, read=read)
+    # the per-particle fields from here on: for the leaves read (a row outside them is read by no sum)
     if need is not None:   # rows outside the support still enter the branch-free force sums (times 0)
-        zero_unless(need, div)
+        zero_unless(need, div, read)
     if own is not None:   # the held rows' continuity rate: not evaluated, 0 (their XSPH sums are 0)
-        zero_unless(own, dsigma)
+        zero_unless(own, dsigma, read)
     cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
-                              (ws.array("cs", n), ws.array("pressure", n)))
+                              (ws.array("cs", n), ws.array("pressure", n)), read)
     if visc.shear:
-        tau = timer("shear_tensor", shear_tensor, vgrad, params.nu, sigma, ws.array("tau", n, (3,)))
+        tau = timer("shear_tensor", shear_tensor, vgrad, params.nu, sigma, ws.array("tau", n, (3,)), read)
     else:
         tau = ws.array("tau", 1, (3,))
         tau[:] = 0.0
-    gradv = corrected_gradient(vgrad, cmat, ws.array("gradv", 4 * n).reshape(4, n)) if visc.rav else None
+    gradv = corrected_gradient(vgrad, cmat, ws.array("gradv", 4 * n).reshape(4, n), read) if visc.rav else None
     tinv = inverse_moments(tmat, ws.array("tinv", 3 * n).reshape(3, n)) if params.iad else None
     if force_rows is None:   # the held annuli need no force of their own (`physics/buffers.py`)
         force_rows = rows
@@ -217,10 +224,10 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
                          operand("div", div), tau, operand("cs", cs), nb.runs, visc,
                          every_row(force_rows, n, ws), out=(into("ax"), into("ay"), ws.array("vsig", n),
                                           ws.array("force_scratch", 5 * n, dtype=ph.dtype).reshape(5, n)),
-                         lo=lo, **force_options(params, gradv, tinv, operand))
+                         lo=lo, read=read, **force_options(params, gradv, tinv, operand))
     xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
     return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need,
-                   nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv)
+                   nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read)
 
 
 def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_rows, need, nb):
@@ -247,16 +254,17 @@ def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_r
 
 
 def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need, nb,
-            ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv):
+            ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read=None):
     """Gravity of the star and planets on the gas, the new fields into `gas`, the bodies'
-    accelerations and the `Derivs` (steps 4-5 of the module docstring, both scheme families)."""
+    accelerations and the `Derivs` (steps 4-5 of the module docstring, both scheme families);
+    read: the leaves the pair sums read (None: every leaf), which hold the rows kept."""
     x, y, m = gas.x, gas.y, gas.m
     n = x.size
     if force_rows is None:
         force_rows = rows
     if gas.buffer is not None:   # their rows were not evaluated: no hydrodynamic acceleration
-        zero_unless(force_rows, ax)
-        zero_unless(force_rows, ay)
+        zero_unless(force_rows, ax, read)
+        zero_unless(force_rows, ay, read)
     roche = roche_radii(params, bodies)
     eps2 = (params.gas_softening * roche) ** 2
     # on the rows kept: all, or the active ones (the others' ax, ay are scratch, not merged)

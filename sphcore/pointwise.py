@@ -11,6 +11,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .sph.leafpass import every_leaf
+from .sph.neighbours import LEAF
+
 
 @njit(parallel=True, cache=True)
 def axpy(a, factor, b, out=None):
@@ -114,12 +117,22 @@ def indices_of(code, value, out):
     return out[:k]
 
 
+def zero_unless(cond, a, leaves=None):
+    """a[i] = 0 where not cond[i], in place (np.where(cond, a, 0.0) into a); leaves (uint8 per
+    leaf of LEAF particles): only those leaves' entries (`leafpass.every_leaf`)."""
+    return _zero_unless(cond, a, every_leaf(leaves, a.size))
+
+
 @njit(parallel=True, cache=True)
-def zero_unless(cond, a):
-    """a[i] = 0 where not cond[i], in place (np.where(cond, a, 0.0) into a)."""
-    for i in prange(a.size):
-        if not cond[i]:
-            a[i] = 0.0
+def _zero_unless(cond, a, leaves):
+    """The work of `zero_unless`, the leaf mask given."""
+    n = a.size
+    for leaf in prange(leaves.size):
+        if leaves[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if not cond[i]:
+                a[i] = 0.0
     return a
 
 

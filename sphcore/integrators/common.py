@@ -3,19 +3,20 @@ import math
 
 import numpy as np
 
+from ..sph.leafpass import every_row
 from .timestep import particle_timesteps
 
 
-def particle_limits(sim):
-    """min(Courant, force, viscous) limit of every particle from the last evaluation, without
-    the safety factor (`timestep.particle_timesteps`), in the workspace buffer "dt". The held
-    annuli (`physics/buffers.py`) follow their orbits exactly and set no limit (inf)."""
-    it, gas, d = sim.params.integrator, sim.gas, sim.derivs
-    dt = sim.timer("particle_timesteps", particle_timesteps, gas.h, gas.ax, gas.ay, d.cs, d.div, d.vsig,
-                   it.courant, it.force, it.viscous, sim.params.nu, sim.ws.array("dt", gas.n))
-    if gas.buffer is not None:
-        dt[gas.buffer != 0] = np.inf
-    return dt
+def particle_limits(sim, active=None, factor=1.0):
+    """factor * min(Courant, force, viscous) limit of every particle from the last evaluation
+    (without the safety factor for factor 1; `timestep.particle_timesteps`), in the workspace
+    buffer "dt"; with active (bool) only those rows are written. The held annuli
+    (`physics/buffers.py`) follow their orbits exactly and set no limit (inf)."""
+    it, gas, d, ws = sim.params.integrator, sim.gas, sim.derivs, sim.ws
+    rows = None if active is None else active.view(np.uint8)
+    return sim.timer("particle_timesteps", particle_timesteps, gas.h, gas.ax, gas.ay, d.cs, d.div, d.vsig,
+                     it.courant, it.force, it.viscous, sim.params.nu, ws.array("dt", gas.n), gas.buffer,
+                     every_row(rows, gas.n, ws), factor)
 
 
 def body_limit(sim):
@@ -32,12 +33,11 @@ def body_limit(sim):
     return dt_body
 
 
-def dt_limits(sim):
-    """safety * (per-particle limit), in place, and safety * the free bodies' limit."""
+def dt_limits(sim, active=None):
+    """safety * (per-particle limit) and safety * the free bodies' limit; with active (bool) the
+    particle limits of those rows only (the others are left as they were)."""
     safety = sim.params.integrator.safety
-    dt = particle_limits(sim)
-    np.multiply(safety, dt, out=dt)
-    return dt, safety * body_limit(sim)
+    return particle_limits(sim, active, safety), safety * body_limit(sim)
 
 
 def advance_sigma(summation, sigma, dsigma, dt, ws, out):

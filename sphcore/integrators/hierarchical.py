@@ -30,8 +30,8 @@ from ..pointwise import masked_min
 from ..sph.neighbours import LEAF
 from .common import advance_sigma, dt_limits, kick
 from .substep import active_rungs, closing_kicks, drift_and_predict, opening_steps, wake_mask
-from .timestep import (SUBSTEP_COST, TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for,
-                       wake_up)
+from .timestep import (SUBSTEP_COST, TICK_BITS, WAKE_LEVELS, choose_dt_max, leaf_rung_floor, neighbour_rung_floor,
+                       rungs_for, wake_up)
 
 
 class Hierarchical:
@@ -58,6 +58,16 @@ class Hierarchical:
         n, ws = rung.size, sim.ws
         return neighbour_rung_floor(rung, cstart, cleaf, LEAF, self.wake_levels, ws.array("rung_floor", n, dtype=np.int64),
                                     ws.array("rung_lmax", cstart.size, dtype=np.int64))
+
+    def _leaf_floor(self, sim, rung):
+        """`_floor` per leaf (`timestep.leaf_rung_floor`: a particle's is its leaf's), at most
+        TICK_BITS."""
+        cstart, cleaf = sim.derivs.nb[:2]
+        ws = sim.ws
+        floor = leaf_rung_floor(rung, cstart, cleaf, LEAF, self.wake_levels,
+                                ws.array("rung_lmax", cstart.size, dtype=np.int64),
+                                ws.array("leaf_floor", cstart.size - 1, dtype=np.int64))
+        return np.minimum(floor, TICK_BITS, out=floor)
 
     @staticmethod
     def _rung_field(gas, ws):
@@ -179,25 +189,25 @@ class Hierarchical:
         gas, ws = sim.gas, sim.ws
         n = gas.n
         tick = math.ldexp(sim.dt_next, -TICK_BITS)
-        dt, _ = dt_limits(sim)
+        dt, _ = dt_limits(sim, active)   # the active rows' limits (the others are not read)
         failure.check_dt_floor(sim, masked_min(dt, active))
         k_sync = TICK_BITS - ((tnow & -tnow).bit_length() - 1)   # slowest rung with a step starting now
         # rung[active] = max(rungs_for(dt[active]), k_sync), then at least the neighbour floor:
         # its step [tnow, tnow + length] and its opening half kick (`substep.opening_steps`)
         rung = active_rungs(dt, sim.dt_next, k_sync, active, gas.rung, self._rung_field(gas, ws))
-        floor = self._floor(sim, rung)
+        floor = self._leaf_floor(sim, rung)
         half = ws.array("half", n)
-        opening_steps(tnow, tick, floor, active, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.ax, gas.ay, half)
+        opening_steps(tnow, tick, floor, LEAF, active, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.ax, gas.ay, half)
         summation = sim.params.summation
         if not summation:
             np.copyto(gas.sigma, advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, ws.array("sig_adv", n)),
                       where=active)
         # wake-up: the active particles' new rungs raise the floor of their inactive neighbours
-        floor = self._floor(sim, rung)
+        floor = self._leaf_floor(sim, rung)
         wake = ws.array("wake", n, dtype=np.bool_)
-        if wake_mask(floor, rung, active, wake):   # the step of a woken particle is cut at the next tick of its floor rung
+        if wake_mask(floor, LEAF, rung, active, wake):   # the step of a woken particle is cut at the next tick of its floor rung
             cut = ws.array("wake_cut", n)
-            woken = wake_up(wake, floor, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.x, gas.y, gas.ax, gas.ay,
+            woken = wake_up(wake, floor, LEAF, rung, gas.t0, gas.t1, gas.vx, gas.vy, gas.x, gas.y, gas.ax, gas.ay,
                             tnow, tick, cut)
             if woken and not summation:   # Sigma back by the half kick's continuity step (rare)
                 k_woken = int(np.count_nonzero(wake))

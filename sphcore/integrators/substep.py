@@ -66,15 +66,16 @@ def active_rungs(dt, dt_max, k_sync, active, rung, out):
 
 
 @njit(parallel=True, cache=True)
-def opening_steps(tnow, tick, floor, active, rung, t0, t1, vx, vy, ax, ay, half):
+def opening_steps(tnow, tick, floor, leaf_size, active, rung, t0, t1, vx, vy, ax, ay, half):
     """The new steps of the active particles: rung = max(rung, min(floor, TICK_BITS)) (the
-    neighbour floor, `timestep.neighbour_rung_floor`), the step [tnow, tnow + 2^(TICK_BITS -
+    neighbour floor of the particle's leaf, floor[i // leaf_size]: `timestep.leaf_rung_floor`),
+    the step [tnow, tnow + 2^(TICK_BITS -
     rung)] and its opening half kick v += half a, half = tick length / 2 (0 for the others); half
     is kept for the continuity update."""
     for i in prange(vx.size):
         dt_half = 0.0
         if active[i]:
-            k = max(rung[i], min(floor[i], TICK_BITS))
+            k = max(rung[i], min(floor[i // leaf_size], TICK_BITS))
             rung[i] = k
             length = np.int64(1) << (TICK_BITS - k)
             t0[i] = tnow
@@ -86,14 +87,12 @@ def opening_steps(tnow, tick, floor, active, rung, t0, t1, vx, vy, ax, ay, half)
 
 
 @njit(parallel=True, cache=True)
-def wake_mask(floor, rung, active, wake):
-    """wake = the inactive particles whose neighbour floor min(floor, TICK_BITS) (floor clipped in
-    place) is faster than their rung; returns how many."""
+def wake_mask(floor, leaf_size, rung, active, wake):
+    """wake = the inactive particles whose leaf's neighbour floor (floor[i // leaf_size], per
+    leaf, already at most TICK_BITS) is faster than their rung; returns how many."""
     count = 0
     for i in prange(rung.size):
-        f = min(floor[i], TICK_BITS)
-        floor[i] = f
-        w = (f > rung[i]) and not active[i]
+        w = (floor[i // leaf_size] > rung[i]) and not active[i]
         wake[i] = w
         count += 1 if w else 0
     return count

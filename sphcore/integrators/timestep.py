@@ -11,22 +11,42 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..sph.leafpass import bits_f64, f64_bits, leaf_holds_active
+from ..sph.leafpass import bits_f64, every_row, f64_bits, flagged_span, leaf_holds_active
 
 
 @njit(parallel=True, cache=True)
-def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, out=None):
-    """min(dt_cour, dt_force, dt_visc) per particle (module docstring), into out if given."""
-    n = h.size
-    dt = np.empty(n) if out is None else out
-    for i in prange(n):
+def _timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, held, rows, factor, out):
+    """factor * min(dt_cour, dt_force, dt_visc) (module docstring) into out for the rows with
+    rows[i] != 0 (the others are not written); inf for the particles with held[i] != 0 (held
+    annuli; held of size 0: none)."""
+    any_held = held.size > 0
+    for i in prange(h.size):
+        if rows[i] == 0:
+            continue
         hi = h[i]
         t_c = c_cour * hi / (cs[i] + hi * abs(div[i]) + vsig[i])
         acc = math.sqrt(ax[i] * ax[i] + ay[i] * ay[i])
         t_f = c_force * math.sqrt(hi / acc) if acc > 0.0 else np.inf
         t_v = c_visc * hi * hi / nu if nu > 0.0 else np.inf
-        dt[i] = min(t_c, t_f, t_v)
-    return dt
+        d = min(t_c, t_f, t_v)
+        if any_held and held[i] != 0:
+            d = np.inf
+        out[i] = factor * d
+    return out
+
+
+NO_HELD = np.zeros(0, dtype=np.uint8)   # `_timesteps` without held annuli
+
+
+def particle_timesteps(h, ax, ay, cs, div, vsig, c_cour, c_force, c_visc, nu, out=None, held=None, rows=None,
+                       factor=1.0):
+    """factor * min(dt_cour, dt_force, dt_visc) per particle (module docstring), into out if
+    given: inf for the particles with held[i] != 0 (uint8, the held annuli), and with rows
+    (uint8) only those rows (the others are left as they were)."""
+    n = h.size
+    return _timesteps(h, ax, ay, cs, div, vsig, float(c_cour), float(c_force), float(c_visc), float(nu),
+                      NO_HELD if held is None else held, every_row(rows, n), float(factor),
+                      np.empty(n) if out is None else out)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -109,29 +129,48 @@ def choose_dt_max(dt, max_levels, tries=8, ws=None, substep_cost=SUBSTEP_COST):
     return best
 
 
+LMAX_UNKNOWN = -2   # `leaf_rung_floor`: a leaf's fastest rung not taken yet (an empty leaf's is -1)
+
+
+@njit(cache=True)
+def leaf_rung_floor(rung, cstart, cleaf, leaf_size, lag, lmax, out):
+    """max(rung_j over the candidate leaves of leaf L) - lag for every leaf L, into out (int64,
+    n_leaf): the slowest rung a particle of L may have (Saitoh & Makino 2009). The candidate
+    leaves (`leafpass.leaf_candidates`) hold every neighbour of the leaf's particles, so this
+    bound is conservative; a leaf without candidates (not walked: individual steps) gets
+    -1 - lag. lmax (int64, >= n_leaf): scratch for each leaf's fastest rung, taken only for
+    the leaves that are some leaf's candidates (a few leaves near the active particles of a
+    substep, not every particle)."""
+    n = rung.size
+    n_leaf = cstart.size - 1
+    lmax[:n_leaf] = LMAX_UNKNOWN
+    for leaf in range(n_leaf):
+        f = -1
+        for c in range(cstart[leaf], cstart[leaf + 1]):
+            other = cleaf[c]
+            if lmax[other] == LMAX_UNKNOWN:
+                top = -1
+                for j in range(other * leaf_size, min(n, (other + 1) * leaf_size)):
+                    top = max(top, rung[j])
+                lmax[other] = top
+            f = max(f, lmax[other])
+        out[leaf] = f - lag
+    return out
+
+
 @njit(cache=True)
 def neighbour_rung_floor(rung, cstart, cleaf, leaf_size, lag, out=None, lmax=None):
-    """max(rung_j over the candidate leaves of i's leaf) - lag for every particle i: the slowest
-    rung i may have (Saitoh & Makino 2009). The candidate leaves (`leafpass.leaf_candidates`)
-    hold every neighbour of the leaf's particles, so this bound is conservative. out (n) and
-    lmax (>= n_leaf, scratch): int64 buffers to use instead of new arrays."""
+    """`leaf_rung_floor` for every particle i (its leaf's floor): the slowest rung i may have.
+    out (n) and lmax (>= n_leaf, scratch): int64 buffers to use instead of new arrays."""
     n = rung.size
     n_leaf = cstart.size - 1
     if lmax is None:
         lmax = np.empty(n_leaf, dtype=np.int64)
-    lmax[:n_leaf] = -1
-    for i in range(n):
-        lf = i // leaf_size
-        if rung[i] > lmax[lf]:
-            lmax[lf] = rung[i]
     if out is None:
         out = np.empty(n, dtype=np.int64)
-    for leaf in range(n_leaf):
-        f = -1
-        for c in range(cstart[leaf], cstart[leaf + 1]):
-            f = max(f, lmax[cleaf[c]])
-        for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-            out[i] = f - lag
+    per_leaf = leaf_rung_floor(rung, cstart, cleaf, leaf_size, lag, lmax, np.empty(n_leaf, dtype=np.int64))
+    for i in range(n):
+        out[i] = per_leaf[i // leaf_size]
     return out
 
 
@@ -216,7 +255,8 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
     (1 + NEIGHBOUR_MARGIN), among the particles of i's flagged candidate leaves (`leafpass.leaf_masks`,
     whose flags must have been computed for these rows): the rows whose divergence, stress and
     velocity gradient the force pass reads for the rows i (its sums run over the same flagged
-    leaves, and the kernel gradient is exactly 0 beyond h_i + h_j). Exact where `needed_rows_box`
+    halves of leaves, and the kernel gradient is exactly 0 beyond h_i + h_j; a half not flagged
+    for i is not visited, so its particles are not tested). Exact where `needed_rows_box`
     is a superset from leaf boxes (a leaf of sparse disc particles and held ones spans far more
     than their supports). out: a uint8 buffer (n) to use instead of a new array.
 
@@ -250,32 +290,41 @@ def neighbour_rows(rows, x, y, h, cstart, cleaf, flags, leaf_size, out=None):
             if k < 0:
                 continue
             for i in range(leaf * leaf_size, min(n, (leaf + 1) * leaf_size)):
-                if rows[i] == 0 or flags[leaf_size * c0 + (i - leaf * leaf_size) * n_c + k] == 0:
+                flag = np.int64(flags[leaf_size * c0 + (i - leaf * leaf_size) * n_c + k])
+                if rows[i] == 0 or flag == 0:
                     continue
                 xi = x[i]
                 yi = y[i]
                 hi = h[i]
-                for j in range(j0, j1):   # branch-free: marking twice is marking once
+                s0, s1 = flagged_span(other, flag, n)   # the halves of K that i's sums visit
+                for j in range(s0, s1):   # branch-free: marking twice is marking once
                     dx = xi - x[j]
                     dy = yi - y[j]
                     s = grow * (hi + h[j])
                     out[j] |= np.uint8(dx * dx + dy * dy < s * s)
+            every = 1
+            for j in range(j0, j1):
+                every &= out[j]
+            if every:   # all of K marked
+                break
     return out
 
 
 @njit(cache=True)
-def wake_up(wake, floor, rung, t0, t1, vx, vy, x, y, ax, ay, tnow, tick, cut):
+def wake_up(wake, floor, leaf_size, rung, t0, t1, vx, vy, x, y, ax, ay, tnow, tick, cut):
     """The wake-up of `Simulation._new_rungs` in place, for the particles with wake[i]: the step
-    [t0, t1] of particle i becomes [t0, t1_new], t1_new the next tick of its floor rung after
-    tnow (if that is earlier than t1; else wake[i] is cleared); the half kick not earned,
-    cut = tick (t1 - t1_new) / 2, is taken back from v, and since * cut a from x (since =
-    tick (tnow - t0): the drift since t0 with the shorter step's half kick). cut[i] is kept for
-    the continuity correction; rung[i] = floor[i]. Returns the number woken."""
+    [t0, t1] of particle i becomes [t0, t1_new], t1_new the next tick of its floor rung f
+    (floor[i // leaf_size], per leaf: `leaf_rung_floor`) after tnow (if that is earlier than
+    t1; else wake[i] is cleared); the half kick not earned, cut = tick (t1 - t1_new) / 2, is
+    taken back from v, and since * cut a from x (since = tick (tnow - t0): the drift since t0
+    with the shorter step's half kick). cut[i] is kept for the continuity correction; rung[i] =
+    f. Returns the number woken."""
     woken = 0
     for i in range(wake.size):
         if not wake[i]:
             continue
-        flen = np.int64(1) << (TICK_BITS - floor[i])
+        f = floor[i // leaf_size]
+        flen = np.int64(1) << (TICK_BITS - f)
         t1_new = (tnow // flen + 1) * flen
         if not t1_new < t1[i]:
             wake[i] = False
@@ -288,6 +337,6 @@ def wake_up(wake, floor, rung, t0, t1, vx, vy, x, y, ax, ay, tnow, tick, cut):
         y[i] -= since * c * ay[i]
         cut[i] = c
         t1[i] = t1_new
-        rung[i] = floor[i]
+        rung[i] = f
         woken += 1
     return woken

@@ -19,6 +19,8 @@ from numba import njit, prange
 import numpy as np
 
 from ..pointwise import scale_column
+from ..sph.leafpass import every_leaf
+from ..sph.neighbours import LEAF
 
 # field: (default: every term off, comment); ViscositySwitches() is the inviscid pressure-only scheme
 _FIELDS = {
@@ -69,23 +71,31 @@ def needs_velocity_gradient(visc: ViscositySwitches) -> bool:
     return visc.shear or visc.rav
 
 
-@njit(parallel=True, cache=True)
-def shear_tensor(vgrad, nu, sigma, out=None):
+def shear_tensor(vgrad, nu, sigma, out=None, leaves=None):
     """tau_i^{ab} = nu Sigma_i s_i^{ab}, s^{ab} = V^{ab} + V^{ba} - (2/3) delta^{ab} V^{cc} (eq. 17).
 
     Returned as (n, 3): xx, xy, yy components (symmetric); the 3D factor 2/3 is kept as the
-    paper does. Into out ((n, 3)) if given.
+    paper does. Into out ((n, 3)) if given; leaves (uint8 per leaf of LEAF particles): only
+    those leaves' rows (`leafpass.every_leaf`).
     """
     n = sigma.size
-    tau = np.empty((n, 3)) if out is None else out
-    for i in prange(n):
-        trace = vgrad[i, 0, 0] + vgrad[i, 1, 1]
-        c = nu * sigma[i]
-        tau[i, 0] = c * (2.0 * vgrad[i, 0, 0] - 2.0 / 3.0 * trace)
-        tau[i, 1] = c * (vgrad[i, 0, 1] + vgrad[i, 1, 0])
-        tau[i, 2] = c * (2.0 * vgrad[i, 1, 1] - 2.0 / 3.0 * trace)
-    return tau
+    return _shear_tensor(vgrad, float(nu), sigma, np.empty((n, 3)) if out is None else out, every_leaf(leaves, n))
 
+
+@njit(parallel=True, cache=True)
+def _shear_tensor(vgrad, nu, sigma, tau, leaves):
+    """The work of `shear_tensor`, every argument given."""
+    n = sigma.size
+    for leaf in prange(leaves.size):
+        if leaves[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            trace = vgrad[i, 0, 0] + vgrad[i, 1, 1]
+            c = nu * sigma[i]
+            tau[i, 0] = c * (2.0 * vgrad[i, 0, 0] - 2.0 / 3.0 * trace)
+            tau[i, 1] = c * (vgrad[i, 0, 1] + vgrad[i, 1, 0])
+            tau[i, 2] = c * (2.0 * vgrad[i, 1, 1] - 2.0 / 3.0 * trace)
+    return tau
 
 
 def xsph_velocity(visc: ViscositySwitches, xsph, into):

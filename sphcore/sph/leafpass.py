@@ -100,6 +100,14 @@ def every_row(active, n, ws=None, name="every_row"):
     return every
 
 
+def every_leaf(leaves, n, ws=None, name="every_leaf"):
+    """The leaf mask a compiled per-particle kernel gets (`every_row` for the LEAF-particle leaves
+    of n particles): leaves (uint8 per leaf), or every leaf marked. A partial evaluation's
+    per-particle work (the pair operands, the equation of state, the stress) is done only for
+    the leaves its pair sums read (`single.read_leaves`)."""
+    return every_row(leaves, (n + LEAF - 1) // LEAF, ws, name)
+
+
 @njit(parallel=True, cache=True)
 def _candidates(x, y, h, slack, leaves, built, box_buf, walk_buf, cstart, keep, cleaf_buf, scratch, stacks):
     """The work of `leaf_candidates` in the buffers given (box_buf, walk_buf: >= 2 p2 rows; cstart:

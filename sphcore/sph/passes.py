@@ -19,7 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SIGMA_2D, SIGMA_WC4, dw_c4_shape, w_c4_shape
-from .leafpass import FM, TINY, every_row, run_span
+from .leafpass import FM, TINY, every_leaf, every_row, run_span
+from .neighbours import LEAF
 
 U_SCALE = 64.0   # the signal term's mu / c_i is summed as (64 mu / c_i)^8 (exact scaling: a power of 2)
 
@@ -92,36 +93,45 @@ def rav_pair(dx, dy, r2, q, sh, dvx, dvy, gi00, gi01, gi10, gi11, gj00, gj01, gj
     return (-alpha * c_ij * mu + beta * mu * mu) * inv_s_ij, mu
 
 
-@njit(parallel=True, cache=True)
-def corrected_gradient(vgrad, cmat, out=None):
+def corrected_gradient(vgrad, cmat, out=None, leaves=None):
     """Linearly exact velocity gradient G_i = V_i C_i^{-1} (Rosswog 2015, MNRAS 448, 3628,
     eq. 15; Garcia-Senz et al. 2012 IAD): vgrad the standard SPH gradient V_i^{ab} = sum_j V_j
     (v_j - v_i)^a dW_ij/dx_i^b, cmat (n, 3) = C_i (xx, xy, yy) of `leaf_gradient`; then
     G^{ab} = V^{ac} (C^{-1})^{cb} = dv^a/dx^b exactly for v linear in x. Where det C is
     below 1e-3 of C's squared trace (a particle without neighbours on one side) the standard
     gradient is used. Returned as (4, n), rows G^xx, G^xy, G^yx, G^yy (contiguous per component,
-    for the vectorised loads of `leaf_force`); into out (4, n) if given."""
+    for the vectorised loads of `leaf_force`); into out (4, n) if given; leaves (uint8 per
+    leaf of LEAF particles): only those leaves' rows (`leafpass.every_leaf`)."""
     n = cmat.shape[0]
-    g = np.empty((4, n)) if out is None else out
-    for i in prange(n):
-        cxx = cmat[i, 0]
-        cxy = cmat[i, 1]
-        cyy = cmat[i, 2]
-        det = cxx * cyy - cxy * cxy
-        tr = cxx + cyy
-        if abs(det) > 1e-3 * tr * tr:
-            ixx = cyy / det
-            ixy = -cxy / det
-            iyy = cxx / det
-            for a in range(2):
-                va0 = vgrad[i, a, 0]
-                va1 = vgrad[i, a, 1]
-                g[2 * a, i] = va0 * ixx + va1 * ixy
-                g[2 * a + 1, i] = va0 * ixy + va1 * iyy
-        else:
-            for a in range(2):
-                g[2 * a, i] = vgrad[i, a, 0]
-                g[2 * a + 1, i] = vgrad[i, a, 1]
+    return _corrected_gradient(vgrad, cmat, np.empty((4, n)) if out is None else out, every_leaf(leaves, n))
+
+
+@njit(parallel=True, cache=True)
+def _corrected_gradient(vgrad, cmat, g, leaves):
+    """The work of `corrected_gradient`, every argument given."""
+    n = cmat.shape[0]
+    for leaf in prange(leaves.size):
+        if leaves[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            cxx = cmat[i, 0]
+            cxy = cmat[i, 1]
+            cyy = cmat[i, 2]
+            det = cxx * cyy - cxy * cxy
+            tr = cxx + cyy
+            if abs(det) > 1e-3 * tr * tr:
+                ixx = cyy / det
+                ixy = -cxy / det
+                iyy = cxx / det
+                for a in range(2):
+                    va0 = vgrad[i, a, 0]
+                    va1 = vgrad[i, a, 1]
+                    g[2 * a, i] = va0 * ixx + va1 * ixy
+                    g[2 * a + 1, i] = va0 * ixy + va1 * iyy
+            else:
+                for a in range(2):
+                    g[2 * a, i] = vgrad[i, a, 0]
+                    g[2 * a + 1, i] = vgrad[i, a, 1]
     return g
 
 
@@ -203,7 +213,7 @@ def _leaf_density(x, y, m, h, runs, active, sigma, wendland, lo):
 
 
 def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active=None,
-                  out=None, wendland=None, cmat=None, tmat=None, lo=None):
+                  out=None, wendland=None, cmat=None, tmat=None, lo=None, read=None):
     """Continuity rate, divergence, velocity gradient, XSPH sum and neighbour count.
 
     runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), shared with `leaf_force`.
@@ -226,6 +236,9 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
 
     Precision: as in `leaf_density` (the dtype of h; vol of that dtype too); the outputs are
     float64.
+
+    read (uint8 per leaf of LEAF particles, `single.read_leaves`): the leaves the rows' sums
+    read; vol, and the zeros of the rows not evaluated, only there (None: every leaf).
     """
     n = x.size
     if out is None:
@@ -236,22 +249,28 @@ def leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, act
     if not want_xsph:
         out[3][:] = 0.0
     return _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, every_row(active, n), out,
-                          wendland, cmat, tmat, lo)
+                          wendland, cmat, tmat, lo, every_leaf(read, n))
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
-def _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active, out, wendland, cmat, tmat, lo):
+def _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, active, out, wendland, cmat, tmat, lo,
+                   read):
     """The compiled work of `leaf_gradient`, every argument given (`leafpass.every_row`); the rows not
-    evaluated get vgrad and xsph 0 (as in new arrays)."""
+    evaluated get vgrad and xsph 0 (as in new arrays) in the leaves read."""
     n = x.size
     dsigma, div, vgrad, xsph, n_nb, vol = out
     t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
     zero, one, two, three, quarter, q34 = t(0.0), t(1.0), t(2.0), t(3.0), t(0.25), t(0.75)
     tiny, sig_m4, sig_c4 = t(TINY), t(SIGMA_2D), t(SIGMA_WC4)
-    for i in prange(n):
-        vol[i] = m[i] / sigma[i]
+    for leaf in prange(read.size):
+        if read[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            vol[i] = m[i] / sigma[i]
     for i in prange(n):
         if active[i] == 0:   # individual timesteps: row not evaluated (left unwritten, vgrad and xsph 0)
+            if read[i // LEAF] == 0:
+                continue
             if want_gradient:
                 vgrad[i, 0, 0] = 0.0
                 vgrad[i, 0, 1] = 0.0
@@ -380,7 +399,7 @@ def _leaf_gradient(x, y, vx, vy, m, sigma, h, runs, want_gradient, want_xsph, ac
 
 
 def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active=None, out=None,
-               wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None, lo=None):
+               wendland=None, gradv=None, pair_nu=None, tinv=None, rav_eta_crit=None, lo=None, read=None):
     """Hydrodynamic acceleration (pressure, Flebbe shear stress, bulk viscosity,
     Monaghan-Gingold) and the signal-velocity term: the equations of `reference.force_pass`.
     runs: the run table of the half-leaf flags (`leafpass.leaf_runs`), as in `leaf_gradient`.
@@ -413,17 +432,20 @@ def leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, ac
 
     Precision: as in `leaf_density`, the dtype of h, which the per-neighbour operands (x, y, vx,
     vy, m, sigma, h, div, cs, gradv, tinv) and the scratch share (pressure and tau are read
-    only per particle, into the scratch); the outputs are float64."""
+    only per particle, into the scratch); the outputs are float64.
+
+    read (uint8 per leaf of LEAF particles, `single.read_leaves`): the leaves the rows' sums
+    read; the scratch is filled only there (None: every leaf)."""
     n = x.size
     if out is None:
         out = (np.empty(n), np.empty(n), np.empty(n), np.empty((5, n), dtype=h.dtype))
     return _leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, every_row(active, n), out,
-                       wendland, gradv, pair_nu, tinv, rav_eta_crit, lo)
+                       wendland, gradv, pair_nu, tinv, rav_eta_crit, lo, every_leaf(read, n))
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def _leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, active, out, wendland, gradv, pair_nu,
-                tinv, rav_eta_crit, lo):
+                tinv, rav_eta_crit, lo, read):
     """The compiled work of `leaf_force`, every argument given (`leafpass.every_row`); the rows not
     evaluated get vsig 0 (ax, ay left unwritten)."""
     t = h.dtype.type   # the precision of the pair arithmetic (as in `leaf_density`)
@@ -446,12 +468,15 @@ def _leaf_force(x, y, vx, vy, m, sigma, h, pressure, div, tau, cs, runs, visc, a
     t0 = scratch[2]
     t1 = scratch[3]
     t2 = scratch[4]
-    for i in prange(n):
-        ps2[i] = pressure[i] / (sigma[i] * sigma[i])
-        inv_s[i] = 1.0 / sigma[i]
-        t0[i] = tau[i, 0] if want_shear else 0.0
-        t1[i] = tau[i, 1] if want_shear else 0.0
-        t2[i] = tau[i, 2] if want_shear else 0.0
+    for leaf in prange(read.size):
+        if read[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            ps2[i] = pressure[i] / (sigma[i] * sigma[i])
+            inv_s[i] = 1.0 / sigma[i]
+            t0[i] = tau[i, 0] if want_shear else 0.0
+            t1[i] = tau[i, 1] if want_shear else 0.0
+            t2[i] = tau[i, 2] if want_shear else 0.0
     # 0: the bulk term adds exactly 0 (no branch in the pair loop)
     bulk16 = t(-visc.bulk_f / 16.0) if want_bulk else zero
     pair_nu16 = zero

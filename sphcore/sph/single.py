@@ -18,7 +18,7 @@ copies are made for those leaves alone (the other entries keep stale values that
 import numpy as np
 from numba import njit, prange
 
-from .leafpass import every_row
+from .leafpass import every_leaf
 from .neighbours import LEAF
 
 
@@ -87,9 +87,9 @@ def positions(ws, x, y, leaves=None):
 
 
 def _leaf_mask(leaves, n, ws):
-    """leaves, or every leaf of n particles marked (`leafpass.every_row`: one compiled copy kernel
+    """leaves, or every leaf of n particles marked (`leafpass.every_leaf`: one compiled copy kernel
     for full and partial evaluations)."""
-    return every_row(leaves, (n + LEAF - 1) // LEAF, ws, "f32_every")
+    return every_leaf(leaves, n, ws, "f32_every")
 
 
 class Operands:
