@@ -2,13 +2,16 @@
 
     NUMBA_NUM_THREADS=1 python benchmarks/ab_step.py TREE_A TREE_B [TREE_A ...] [--n 100000]
                                                      [--steps 30] [--individual] [--passes]
+                                                     [--input benchmarks/inputs/gap16k.yaml]
                                                      [--variant '{"scheme": "mfm"}']
                                                      [--tree-variants '[{}, {"sph": {...}}]']
 
 Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../base HEAD~1`);
 its `sphcore/` is copied to a temporary package `sphcore_<k>` and imported side by side (numba
 compiles each copy once, into the temporary directory). Every tree gets the reference disc of
-params/reference.yaml (of the first tree) at N = --n, two untimed steps, then --steps timed
+params/reference.yaml (of the first tree) at N = --n (default 100,000), or the run input --input
+(e.g. the figures gap run, benchmarks/inputs/gap16k.yaml, with its own N unless --n is given;
+with individual steps a step is a cycle), two untimed steps, then --steps timed
 steps, the trees taking turns step by step so that they see the same machine load. Naming a
 tree twice (A B A) shows the drift of the machine within the run. Prints the wall ms per step
 of each, its ratio to the first, and whether its particle state (in particle-id order) is bitwise the first's, and the
@@ -47,7 +50,8 @@ def particle_fields(sim):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("trees", nargs="+", help="checkouts of the repository to compare")
-    ap.add_argument("--n", type=int, default=100000)
+    ap.add_argument("--n", type=int, default=None, help="particles (default 100,000; with --input its own)")
+    ap.add_argument("--input", default=None, help="a run input (YAML) instead of params/reference.yaml")
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--individual", action="store_true", help="individual timesteps (one cycle per step)")
     ap.add_argument("--passes", action="store_true", help="also the wall time of every timed pass")
@@ -63,9 +67,10 @@ def main():
             ap.error(f"{tree}: no sphcore/simulation.py there")
     tmp = Path(tempfile.mkdtemp(prefix="ab_step_"))
     sys.path.insert(0, str(tmp))
-    cfg = yaml.safe_load(open(Path(a.trees[0]) / "params" / "reference.yaml"))
+    cfg = yaml.safe_load(open(a.input or Path(a.trees[0]) / "params" / "reference.yaml"))
     merge(cfg, json.loads(a.variant))
-    cfg["disc"]["n_particles"] = a.n
+    if a.n is not None or a.input is None:
+        cfg["disc"]["n_particles"] = a.n or 100000
     if a.individual:
         cfg.setdefault("integrator", {}).update(individual=True, max_levels=8)
     per_tree = [{}] * len(a.trees) if a.tree_variants is None else json.loads(a.tree_variants)

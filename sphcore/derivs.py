@@ -45,7 +45,7 @@ from .physics.gravity import body_accelerations, gas_accel_from_bodies, star_acc
 from .physics.sinks import roche_radii
 from .physics.viscosity import needs_velocity_gradient, shear_tensor, xsph_velocity
 from .mfm.hydro import mfm_hydro
-from .pointwise import smoothing_length, zero_unless
+from .pointwise import merge_rows, smoothing_length, zero_unless
 from .sph.leafpass import (SLACK, active_leaves, every_row, leaf_candidates, leaf_neighbours, reuse_candidates,
                             walked_leaves)
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
@@ -155,7 +155,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         if full:
             sigma = sig_new
         else:   # sigma = where(need, sig_new, sigma), in sigma's array (gas.sigma in summation)
-            np.copyto(sigma, sig_new, where=need.view(np.bool_))
+            merge_rows(sigma, sig_new, need, read)
         if gas.buffer is not None:   # the held annuli keep their initial Sigma (`physics/buffers.py`)
             hold_sigma(gas, sigma)
         h_old = h
@@ -176,7 +176,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
         # rows: the force rows' neighbours only (module docstring)
         need = timer("needed_rows_box", needed_rows_box, force_rows, x, y, h, *cand, LEAF, 1.0,
                      ws.array("need", n, dtype=np.uint8))
-    nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws)   # one particle-leaf test for both passes
+    read = read_leaves(ws, full, cand)   # the leaves the pair sums of these candidates can read
+    nb = timer("leaf_neighbours", leaf_neighbours, x, y, h, cand, need, ws, True, read)   # one test for both passes
     if own is not None:
         need = timer("neighbour_rows", neighbour_rows, force_rows, x, y, h, *nb[:3], LEAF,
                      ws.array("need_exact", n, dtype=np.uint8))
@@ -195,7 +196,6 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     # the pair passes' operands: the float64 arrays, or their float32 copies (`sph/single.py`);
     # positions and masses are those of the density pass unless its candidates were walked again
     if operand is None or cand[0] is not cand_walk:
-        read = read_leaves(ws, full, cand)
         operand = operands(params, ws, read)
         (px, py, lo), pm = operand.positions(x, y), operand("m", m)
     pvx, pvy, psig, ph = (operand(key, a) for key, a in (("vx", vx), ("vy", vy), ("sigma", sigma), ("h", h)))
@@ -278,7 +278,7 @@ def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, i
         gas.ax, gas.ay, gas.dsigma, gas.xsph_x, gas.xsph_y = ax, ay, dsigma, xs, ys
     else:   # field = where(active, new, field)
         for key, new in (("ax", ax), ("ay", ay), ("dsigma", dsigma), ("xsph_x", xs), ("xsph_y", ys)):
-            np.copyto(getattr(gas, key), new, where=active)
+            merge_rows(getattr(gas, key), new, rows, read)
     body_accelerations(bodies, params.feels_gas, params.delta, x, y, m, roche)
     return Derivs(vx=vx, vy=vy, sigma=sigma, cs=cs, pressure=pressure, div=div, tau=tau, vsig=vsig, n_nb=n_nb,
                   nb=nb, eps2=eps2, roche=roche, xsph=xsph, gradv=gradv, tinv=tinv,

@@ -136,6 +136,25 @@ def _zero_unless(cond, a, leaves):
     return a
 
 
+def merge_rows(dst, src, rows, leaves=None):
+    """dst[i] = src[i] where rows[i] (np.copyto(dst, src, where=rows)), in place; leaves (uint8
+    per leaf of LEAF particles, holding every row): only those leaves are visited."""
+    return _merge_rows(dst, src, rows, every_leaf(leaves, dst.size))
+
+
+@njit(parallel=True, cache=True)
+def _merge_rows(dst, src, rows, leaves):
+    """The work of `merge_rows`, the leaf mask given."""
+    n = dst.size
+    for leaf in prange(leaves.size):
+        if leaves[leaf] == 0:
+            continue
+        for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            if rows[i]:
+                dst[i] = src[i]
+    return dst
+
+
 @njit(cache=True)
 def masked_min(a, cond):
     """min of a over cond (NaN if one of them is NaN, as np.min of a[cond]; inf if none)."""

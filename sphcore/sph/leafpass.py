@@ -253,13 +253,39 @@ def _within_slack(h_old, h_new, slack):
     return True
 
 
+@njit(parallel=True, cache=True)
+def refresh_tree(x, y, h_old, h_new, box, p2):
+    """The tree boxes `build_tree` gives for h_new, in place in box, the tree of the same x, y
+    and h_old: the boxes of the leaves where some h changed, then every level above (serial, as
+    `build_tree`), so the result is bitwise `build_tree(x, y, h_new)`. Cost: a comparison per
+    particle and the changed leaves' boxes (an evaluation of a few rows changes a few)."""
+    n = x.size
+    for leaf in prange(p2):
+        j0 = leaf * LEAF
+        j1 = min(n, j0 + LEAF)
+        changed = False
+        for j in range(j0, j1):
+            changed |= h_old[j] != h_new[j]
+        if changed:
+            span_box(x, y, h_new, j0, j1, box, p2 + leaf)
+    for k in range(p2 - 1, 0, -1):
+        a = 2 * k
+        b = 2 * k + 1
+        box[k, 0] = min(box[a, 0], box[b, 0])
+        box[k, 1] = max(box[a, 1], box[b, 1])
+        box[k, 2] = min(box[a, 2], box[b, 2])
+        box[k, 3] = max(box[a, 3], box[b, 3])
+        box[k, 4] = max(box[a, 4], box[b, 4])
+    return box
+
+
 def reuse_candidates(cand, x, y, h_old, h_new, slack, ws=None):
     """Candidates for h_new from those built for h_old with `slack` (one tree walk per step with
     summation density): valid when h_new <= (1 + slack) h_old everywhere, else a new walk.
-    ws: the Workspace of `leaf_candidates` (the boxes go into its buffer)."""
+    The tree's boxes (cand[2], those of h_old) are brought to h_new in place (`refresh_tree`).
+    ws: the Workspace of `leaf_candidates` (a new walk's arrays go into its buffers)."""
     if _within_slack(h_old, h_new, slack):
-        box, p2 = build_tree(x, y, h_new, None if ws is None else ws.array("cand_box", cand[2].shape[0], (5,)))
-        return cand[0], cand[1], box, p2
+        return cand[0], cand[1], refresh_tree(x, y, h_old, h_new, cand[2], cand[3]), cand[3]
     return leaf_candidates(x, y, h_new, ws=ws)
 
 
@@ -413,13 +439,15 @@ def box_reached(cbox, f0, k, xi, yi, hi):
 
 
 @njit(parallel=True, cache=True)
-def half_boxes(x, y, h, out):
+def half_boxes(x, y, h, out, leaves):
     """The boxes of the leaves' halves: out[2 L + s] = (x min, x max, y min, y max, h max) of
-    particles LEAF L + HALF s ... LEAF L + HALF (s + 1) - 1 (out: (2 n_leaf, 5)); an empty half
-    (the last leaf's) gets an empty box, which no particle reaches (`neighbours.span_box`)."""
+    particles LEAF L + HALF s ... LEAF L + HALF (s + 1) - 1 (out: (2 n_leaf, 5)), for the leaves
+    L with leaves[L] != 0 (uint8 per leaf; the others are not written); an empty half (the last
+    leaf's) gets an empty box, which no particle reaches (`neighbours.span_box`)."""
     n = x.size
     for b in prange(out.shape[0]):
-        span_box(x, y, h, b * HALF, min(n, (b + 1) * HALF), out, b)
+        if leaves[b // 2] != 0:
+            span_box(x, y, h, b * HALF, min(n, (b + 1) * HALF), out, b)
     return out
 
 
@@ -488,10 +516,12 @@ class Neighbours(NamedTuple):
     runs: np.ndarray     # per particle: the particle ranges its pair sums visit (`leaf_runs`)
 
 
-def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
+def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True, read=None):
     """`Neighbours` (cstart, cleaf, flags, runs) for smoothing lengths h, from the candidates
     `cand` = (cstart, cleaf, box, p2) of `leaf_candidates` built for these h (or
-    `reuse_candidates`); active: only those rows (uint8), as in the passes. halves: flags per
+    `reuse_candidates`); active: only those rows (uint8), as in the passes; read (uint8 per
+    leaf): the leaves among the active rows' candidates (`single.read_leaves`, None: every
+    leaf), the only ones whose half boxes the flags need. halves: flags per
     half leaf (`leaf_masks`; fewer pairs in more runs, which pays in the gradient and force
     passes), else per leaf (the density pass, whose longer vector loop prefers longer runs).
     The pair passes take `runs`. With a Workspace ws the flags and runs are its buffers (valid
@@ -504,7 +534,10 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True):
     flags = ws.array("flags", LEAF * int(cstart[-1]), dtype=np.uint8)
     # headroom: the most candidates of a leaf grows as the leaves spread between Hilbert sorts
     scratch = ws.array("flags_box", threads * 10 * width, headroom=0.25).reshape(threads, 10, width)
-    hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,))) if halves else None
+    hbox = None
+    if halves:
+        n_leaf = cstart.size - 1
+        hbox = half_boxes(x, y, h, ws.array("half_box", 2 * n_leaf, (5,)), every_row(read, n_leaf, ws, "every_leaf"))
     runs = ws.array("runs", x.size, (RUN_WIDTH,), dtype=np.int32)
     return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch,
                                                  every_row(active, x.size, ws)))
