@@ -73,3 +73,29 @@ def test_pointwise_kernels_are_bitwise_the_numpy_expressions():
     order = rng.permutation(3001)
     assert np.array_equal(gathered(a, order), a[order])
     assert np.array_equal(gathered(order, order), order[order])
+
+
+def test_leaf_masked_kernels_touch_only_the_leaves_given():
+    """The per-particle kernels of a partial evaluation (`leafpass.every_leaf` masks): on the
+    leaves marked, the numpy expression (np.copyto with where=, np.where); elsewhere nothing
+    written."""
+    from sphcore.physics.eos import isothermal
+    from sphcore.pointwise import merge_rows, zero_unless
+    from sphcore.sph.neighbours import LEAF
+    rng = np.random.default_rng(8)
+    n = 5 * LEAF + 3                                   # a partial last leaf
+    leaves = np.array([1, 0, 1, 0, 0, 1], dtype=np.uint8)
+    inside = np.repeat(leaves, LEAF)[:n].astype(bool)
+    src, dst, rows = rng.standard_normal(n), rng.standard_normal(n), rng.random(n) < 0.5
+    want = dst.copy()
+    np.copyto(want, src, where=rows & inside)
+    assert np.array_equal(merge_rows(dst.copy(), src, rows, leaves), want)
+    assert np.array_equal(merge_rows(dst.copy(), src, rows), np.where(rows, src, dst))   # every leaf
+    want = np.where(rows | ~inside, dst, 0.0)
+    assert np.array_equal(zero_unless(rows, dst.copy(), leaves), want)
+    x, y, sigma = rng.standard_normal(n), rng.standard_normal(n), rng.random(n) + 0.1
+    cs, p = np.full(n, -1.0), np.full(n, -1.0)
+    isothermal(x, y, 0.1, -0.2, 0.0025, sigma, (cs, p), leaves)
+    full_cs, full_p = isothermal(x, y, 0.1, -0.2, 0.0025, sigma)
+    assert np.array_equal(cs[inside], full_cs[inside]) and np.all(cs[~inside] == -1.0)
+    assert np.array_equal(p[inside], full_p[inside]) and np.all(p[~inside] == -1.0)

@@ -14,7 +14,8 @@ import pytest
 
 from sphcore import io, ringtest
 from sphcore.config import validate
-from sphcore.integrators.timestep import TICK_BITS, WAKE_LEVELS, choose_dt_max, neighbour_rung_floor, rungs_for
+from sphcore.integrators.timestep import (TICK_BITS, WAKE_LEVELS, choose_dt_max, leaf_rung_floor, neighbour_rung_floor,
+                                         particle_timesteps, rungs_for)
 from sphcore.simulation import Simulation
 from sphcore.sph.neighbours import LEAF
 
@@ -73,14 +74,40 @@ def test_rungs_are_exact_at_powers_of_two_and_at_the_edges():
 
 
 def test_neighbour_floor_is_the_fastest_candidate_rung_minus_the_lag():
-    # 3 leaves; leaf 0 sees leaves 0 and 1, leaf 1 sees all, leaf 2 sees 1 and 2
-    n = 3 * LEAF
+    # 4 leaves; leaf 0 sees leaves 0 and 1, leaf 1 sees 0-2, leaf 2 sees 1 and 2, leaf 3 was not
+    # walked (no candidates: a partial evaluation's far leaf); leaf 3 holds the fastest rung
+    n = 4 * LEAF - 5
     rung = np.zeros(n, dtype=np.int64)
     rung[2 * LEAF + 3] = 7
-    cstart = np.array([0, 2, 5, 7])
+    rung[3 * LEAF + 1] = 9
+    cstart = np.array([0, 2, 5, 7, 7])
     cleaf = np.array([0, 1, 0, 1, 2, 1, 2])
     floor = neighbour_rung_floor(rung, cstart, cleaf, LEAF, 2)
-    assert np.all(floor[:LEAF] == -2) and np.all(floor[LEAF:] == 5)
+    assert np.all(floor[:LEAF] == -2) and np.all(floor[LEAF:3 * LEAF] == 5) and np.all(floor[3 * LEAF:] == -3)
+    per_leaf = leaf_rung_floor(rung, cstart, cleaf, LEAF, 2, np.empty(4, dtype=np.int64), np.empty(4, dtype=np.int64))
+    assert per_leaf.tolist() == [-2, 5, 5, -3]
+
+
+def test_limits_of_some_rows_are_the_numpy_expression():
+    """particle_timesteps(rows=, held=, factor=): factor * min(Courant, force, viscous) on the rows
+    given, inf on the held ones among them, the other rows untouched."""
+    rng = np.random.default_rng(4)
+    n = 50
+    h, cs, vsig = rng.uniform(0.01, 0.1, n), rng.uniform(0.5, 1.0, n), rng.uniform(0.0, 0.3, n)
+    ax, ay, div = rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(n)
+    ax[7] = ay[7] = 0.0                                  # no force limit
+    held = (rng.random(n) < 0.2).astype(np.uint8)
+    rows = (rng.random(n) < 0.5).astype(np.uint8)
+    acc = np.hypot(ax, ay)
+    ratio = np.divide(h, acc, out=np.ones(n), where=acc > 0)
+    force = np.where(acc > 0, 0.25 * np.sqrt(ratio), np.inf)
+    want = np.minimum(np.minimum(0.3 * h / (cs + h * np.abs(div) + vsig), force), 0.2 * h * h / 1e-4)
+    assert np.array_equal(particle_timesteps(h, ax, ay, cs, div, vsig, 0.3, 0.25, 0.2, 1e-4), want)   # every row
+    out = np.full(n, -1.0)
+    particle_timesteps(h, ax, ay, cs, div, vsig, 0.3, 0.25, 0.2, 1e-4, out, held, rows, 0.5)
+    want = 0.5 * np.where(held != 0, np.inf, want)
+    assert np.array_equal(out[rows != 0], want[rows != 0]) and np.all(out[rows == 0] == -1.0)
+    assert np.isinf(out[(rows != 0) & (held != 0)]).all() and ((rows != 0) & (held != 0)).any()
 
 
 # ---------------------------------------------------------------------------------- global mode

@@ -131,6 +131,21 @@ def test_reused_candidates_give_bitwise_the_same_sums():
         assert np.array_equal(u, v)
 
 
+def test_refreshed_tree_is_the_built_one():
+    """`refresh_tree` brings a tree to new h by rebuilding only the leaves whose h changed: the
+    boxes are bitwise those `build_tree` gives for the new h (here h changes in a few leaves, as
+    after the density pass of a partial evaluation, and in none)."""
+    from sphcore.sph.neighbours import build_tree
+    x, y, vx, vy, m, h = _particles(n=1000, seed=5)
+    h_new = h.copy()
+    h_new[[3, 40, 41, 500, 999]] = 1.5 * h.max()   # leaves 0, 2, 31 and the last, partial one: their h max
+    for target in (h_new, h):
+        box, p2 = build_tree(x, y, h)
+        refreshed = leafpass.refresh_tree(x, y, h, target, box.copy(), p2)
+        assert np.array_equal(refreshed, build_tree(x, y, target)[0])
+    assert not np.array_equal(build_tree(x, y, h_new)[0], build_tree(x, y, h)[0])   # the change is seen
+
+
 def _n_c(cstart, i):
     """The number of candidate leaves of particle i's leaf."""
     return cstart[i // LEAF + 1] - cstart[i // LEAF]
