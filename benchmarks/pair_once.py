@@ -47,7 +47,7 @@ def main():
     from numba import config, get_thread_id, njit, prange
 
     from sphcore.config import validate
-    from sphcore.integrators.timestep import candidate_position
+    from sphcore.sph.rows import candidate_position
     from sphcore.simulation import Simulation
     from sphcore.sph.kernels import SIGMA_2D
     from sphcore.sph.leafpass import FM, RUN_WIDTH, leaf_candidates, leaf_neighbours, leaf_runs

@@ -51,7 +51,7 @@ from .sph.leafpass import (SLACK, active_leaves, every_row, leaf_candidates, lea
 from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
 from .sph import single
-from .integrators.timestep import needed_rows_box, neighbour_rows
+from .sph.rows import needed_rows_box, neighbour_rows
 from .state import Derivs
 
 
