@@ -32,7 +32,8 @@ from numba import config, get_thread_id, njit, prange, types
 from numba.extending import intrinsic
 
 from ..workspace import Workspace
-from .neighbours import BOTH_HALVES, CHUNK, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, span_box, tree_size
+from .neighbours import (BOTH_HALVES, CHUNK, HALF, LEAF, MAX_DEPTH, _leaf_candidates, build_tree, fill_levels, span_box,
+                         tree_size)
 
 FM = {"reassoc", "contract", "nsz"}   # vectorised reductions; no approximate maths
 SLACK = 0.05                            # h growth per evaluation covered by one candidate walk
@@ -256,9 +257,10 @@ def _within_slack(h_old, h_new, slack):
 @njit(parallel=True, cache=True)
 def refresh_tree(x, y, h_old, h_new, box, p2):
     """The tree boxes `build_tree` gives for h_new, in place in box, the tree of the same x, y
-    and h_old: the boxes of the leaves where some h changed, then every level above (serial, as
-    `build_tree`), so the result is bitwise `build_tree(x, y, h_new)`. Cost: a comparison per
-    particle and the changed leaves' boxes (an evaluation of a few rows changes a few)."""
+    and h_old: the boxes of the leaves where some h changed, then every level above
+    (`neighbours.fill_levels`, as `build_tree`), so the result is bitwise `build_tree(x, y,
+    h_new)`. Cost: a comparison per particle and the changed leaves' boxes (an evaluation of a
+    few rows changes a few)."""
     n = x.size
     for leaf in prange(p2):
         j0 = leaf * LEAF
@@ -268,15 +270,7 @@ def refresh_tree(x, y, h_old, h_new, box, p2):
             changed |= h_old[j] != h_new[j]
         if changed:
             span_box(x, y, h_new, j0, j1, box, p2 + leaf)
-    for k in range(p2 - 1, 0, -1):
-        a = 2 * k
-        b = 2 * k + 1
-        box[k, 0] = min(box[a, 0], box[b, 0])
-        box[k, 1] = max(box[a, 1], box[b, 1])
-        box[k, 2] = min(box[a, 2], box[b, 2])
-        box[k, 3] = max(box[a, 3], box[b, 3])
-        box[k, 4] = max(box[a, 4], box[b, 4])
-    return box
+    return fill_levels(box, p2)
 
 
 def reuse_candidates(cand, x, y, h_old, h_new, slack, ws=None):
@@ -491,9 +485,9 @@ def leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch, acti
                         cbox[f, k] = hbox[b, f]
                         cbox[5 + f, k] = hbox[b + 1, f]
             for i in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
-                row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 if active[i] == 0:
                     continue
+                row = LEAF * c0 + (i - leaf * LEAF) * n_c
                 xi = x[i]
                 yi = y[i]
                 hi = h[i]
@@ -536,8 +530,7 @@ def leaf_neighbours(x, y, h, cand, active=None, ws=None, halves=True, read=None)
     scratch = ws.array("flags_box", threads * 10 * width, headroom=0.25).reshape(threads, 10, width)
     hbox = None
     if halves:
-        n_leaf = cstart.size - 1
-        hbox = half_boxes(x, y, h, ws.array("half_box", 2 * n_leaf, (5,)), every_row(read, n_leaf, ws, "every_leaf"))
+        hbox = half_boxes(x, y, h, ws.array("half_box", 2 * (cstart.size - 1), (5,)), every_leaf(read, x.size, ws))
     runs = ws.array("runs", x.size, (RUN_WIDTH,), dtype=np.int32)
     return Neighbours(cstart, cleaf, *leaf_masks(x, y, h, cstart, cleaf, box, p2, hbox, flags, runs, scratch,
                                                  every_row(active, x.size, ws)))

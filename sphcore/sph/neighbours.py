@@ -228,6 +228,14 @@ def build_tree(x, y, h, out=None):
         box[k, 4] = -1.0
     for leaf in prange(p2):
         span_box(x, y, h, leaf * LEAF, min(n, (leaf + 1) * LEAF), box, p2 + leaf)
+    fill_levels(box, p2)
+    return box, p2
+
+
+@njit(cache=True)
+def fill_levels(box, p2):
+    """The nodes above the p2 leaves of a tree (`build_tree`), each the union of its two
+    children's boxes and the larger h max, bottom up (serial: a level reads the one below)."""
     for k in range(p2 - 1, 0, -1):
         a = 2 * k
         b = 2 * k + 1
@@ -236,7 +244,7 @@ def build_tree(x, y, h, out=None):
         box[k, 2] = min(box[a, 2], box[b, 2])
         box[k, 3] = max(box[a, 3], box[b, 3])
         box[k, 4] = max(box[a, 4], box[b, 4])
-    return box, p2
+    return box
 
 
 @njit(cache=True)
