@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from . import io
+from .physics import buffers
 from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
 # counters stored as attributes of the same name
@@ -64,7 +65,9 @@ def to_dataset(sim) -> xr.Dataset:
         data["damping_r"] = ("damping_bin", sim.damping_table[0])
         data["damping_vphi"] = ("damping_bin", sim.damping_table[1])
     c = sim.counters
-    attrs = {
+    edge_ref = {} if sim.edge_reference is None else \
+        {"edge_reference_in": sim.edge_reference[0], "edge_reference_out": sim.edge_reference[1]}
+    attrs = {**edge_ref,
         "t": sim.t, "t_offset": sim.t_offset, "step": sim.step_count, "dt_next": sim.dt_next,
         "lost_inner": sim.ledger.lost_inner, "lost_outer": sim.ledger.lost_outer, "mass_initial": sim.mass_initial,
         "next_pid": sim.next_pid, "next_record": rec.next_record, "next_profile": rec.next_profile,
@@ -99,6 +102,10 @@ def load_state(sim, ds):
         raise io.CheckpointError(f"restart file has {b.x.size - 1} planets, parameters have {sim.params.n_planets}")
     b.fix_orbits(sim.params.planets, sim.t)
     sim.gas, sim.bodies = gas, b
+    if gas.buffer is not None:   # inner / outer codes (files before them had 1 for both)
+        buffers.assign_edges(gas, b, sim.params.edge_in, sim.params.edge_out)
+    if "edge_reference_in" in ds.attrs:   # the edge annuli's start (`buffers.follow`)
+        sim.edge_reference = (float(ds.attrs["edge_reference_in"]), float(ds.attrs["edge_reference_out"]))
 
 
 def restore(sim, ds, stored_cfg):

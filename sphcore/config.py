@@ -18,6 +18,9 @@ class ConfigError(ValueError):
     """A parameter file or value that cannot describe a run; the message names the field."""
 
 
+# The boundary conditions of a disc edge (`physics/buffers.py`), the first the default.
+EDGE_MODES = ("held", "free", "zero_torque", "follow", "outflow")
+
 # Each leaf: (default, type, comment). Types: float, int, bool, str, or a tuple of allowed strings.
 DEFAULTS = {
     "name": ("run", str, "run name, used for output files"),
@@ -45,6 +48,16 @@ DEFAULTS = {
         "buffer": (0.0, float, "width of held annuli beyond both open boundaries (the disc continued on circular "
                                "orbits, so the boundaries are no free edges), in initial smoothing lengths at the "
                                "edge (the kernel's support is 2); 0: none"),
+        "inner_edge": (EDGE_MODES, str, "the inner boundary's condition (docs/physics.md, \"Boundaries\"): held annuli "
+                                        "at Sigma_0 that pass the viscous torque (held), none (free, the paper's), "
+                                        "held annuli at Sigma_0 that pass no viscous stress (zero_torque), held annuli "
+                                        "whose Sigma follows the disc's edge annulus (follow), or both (outflow: the "
+                                        "zero-torque open edge); all but free need disc.buffer > 0 (0: both edges free)"),
+        "outer_edge": (EDGE_MODES, str, "the outer boundary's condition (as disc.inner_edge)"),
+        "damping_target": (("initial", "mean"), str, "what the damping zones relax the velocity to: the starting "
+                                                      "state's v_phi,0(r) and v_r = 0 (initial), or the current azimuthal "
+                                                      "mean of v_r and v_phi in each radial bin (mean: damps the waves "
+                                                      "and passes the mean flow)"),
     },
     "ring": {
         "r0": (0.04, float, "radius of the initial ring peak R0 [AU]"),
@@ -335,6 +348,20 @@ def _check_physics(cfg):
             if d["boundary_in"] or d["boundary_out"]:
                 raise ConfigError("disc.buffer: the held annuli continue the disc beyond its edges, which must be "
                                   "the open boundaries (disc.boundary_in/out = 0)")
+        for edge in ("inner_edge", "outer_edge"):
+            mode = d[edge]
+            if mode in ("held", "free"):
+                continue
+            if not d["buffer"]:
+                raise ConfigError(f"disc.{edge}: {mode!r} needs held annuli beyond the edge: set disc.buffer > 0 "
+                                  "(initial smoothing lengths; the mfm preset has 2.5)")
+            if mode in ("zero_torque", "outflow") and not cfg["mfm"]["enabled"]:
+                raise ConfigError(f"disc.{edge}: {mode!r} (no viscous stress through the edge) is implemented in the "
+                                  "MFM passes only: use scheme mfm (mfm.enabled: true)")
+            if mode in ("follow", "outflow") and d["damping_target"] == "initial" and \
+                    d["damping_in" if edge == "inner_edge" else "damping_out"] > 0.0:
+                raise ConfigError(f"disc.{edge}: {mode!r} passes the disc's flow, which a damping zone relaxing to the "
+                                  "initial state stops: set disc.damping_target: mean, or the zone's width to 0")
         if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
             raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")
         r_in, r_out = d["r_in"], d["r_out"]

@@ -39,7 +39,7 @@ called (per-pass timing, `benchmarks/step.py`).
 """
 import numpy as np
 
-from .physics.buffers import hold_sigma
+from .physics.buffers import hold_sigma, stress_weights
 from .physics.eos import isothermal
 from .physics.gravity import body_accelerations, gas_accel_from_bodies, star_acceleration
 from .physics.sinks import roche_radii
@@ -114,9 +114,11 @@ def force_options(params, gradv, tinv, operand=None):
             "rav_eta_crit": visc.rav_eta_crit if visc.rav and visc.rav_eta_crit > 0.0 else None}
 
 
-def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, sort=True):
+def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, sort=True, held_forces=False):
     """All time derivatives (module docstring); returns the `Derivs`. sort: a full evaluation
-    first sorts the particles along the Hilbert curve (`Gas.reorder`)."""
+    first sorts the particles along the Hilbert curve (`Gas.reorder`). held_forces: the held
+    particles' force rows too (a diagnostic, not for a run: the hydrodynamic force the disc and
+    the annuli exert on them, so that the torques of all pairs cancel in a sum over a region)."""
     visc = params.visc
     wendland = True if params.wendland else None   # the passes' compile-time kernel choice
     full = active is None or bool(active.all())
@@ -134,6 +136,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if gas.buffer is not None:   # the disc's own particles, and the rows whose forces are wanted
         own = np.less(gas.buffer, 1, out=ws.array("own_rows", n, dtype=np.uint8))
         force_rows = own if rows is None else np.logical_and(own, rows, out=ws.array("force_rows", n, dtype=np.uint8))
+        if held_forces:
+            force_rows = np.ones(n, dtype=np.uint8) if rows is None else rows
     h = smoothing_length(m, sigma, params.n_neighbours, params.h_max,
                          ws.array("h_first", n) if params.summation else gas.output("h", ws))
     need = None
@@ -239,8 +243,11 @@ def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_r
     cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
                               (ws.array("cs", n), ws.array("pressure", n)))
     ax, ay = into("ax"), into("ay")
+    stress_w = None   # zero-torque edges: no viscous flux between the disc and their held annuli
+    if params.edges is not None and params.edges.stress_mask:
+        stress_w = stress_weights(gas, params.edges, ws.array("stress_w", n))
     div, n_nb, tau, gradv, vsig = mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer,
-                                            ax, ay)
+                                            ax, ay, stress_w)
     dsigma = np.multiply(sigma, div, out=into("dsigma"))
     np.negative(dsigma, out=dsigma)
     if own is not None:   # the held rows' continuity rate: 0

@@ -109,18 +109,19 @@ def initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours):
     return 0.5 * np.sqrt(n_neighbours * (disc_mass / n) / (np.pi * sigma))
 
 
-def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer):
+def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out=None):
     """(r_lo, r_hi): the disc [r_in, r_out] with `buffer` initial smoothing lengths of the power
-    law added beyond each edge (the held annuli of `disc_particles`; the inner one at most to
-    r_in / 2)."""
-    if buffer <= 0.0:
-        return r_in, r_out
+    law added beyond the inner edge and `buffer_out` (None: `buffer`) beyond the outer one (the
+    held annuli of `disc_particles`; the inner one at most to r_in / 2); 0: none at that edge."""
+    buffer_out = buffer if buffer_out is None else buffer_out
     h_in, h_out = (initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours) for r in (r_in, r_out))
-    return max(r_in - buffer * h_in, 0.5 * r_in), r_out + buffer * h_out
+    lo = max(r_in - buffer * h_in, 0.5 * r_in) if buffer > 0.0 else r_in
+    hi = r_out + buffer_out * h_out if buffer_out > 0.0 else r_out
+    return lo, hi
 
 
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
-                   pressure_corrected=False, n_neighbours=100, buffer=0.0):
+                   pressure_corrected=False, n_neighbours=100, buffer=0.0, buffer_out=None):
     """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (docs/physics.md, initial
     conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
     docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
@@ -133,9 +134,10 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
     h (initial smoothing length with n_neighbours inside 2h: h = sqrt(N_nb m/(pi Sigma))/2).
 
     buffer > 0: the lattice continues the same Sigma for `buffer` initial smoothing lengths
-    (h of the power law at the edge) beyond r_in and r_out with particles of the same mass (the
-    inner annulus at most to r_in / 2), and the dict has "buffer" (uint8, 1 outside [r_in, r_out]:
-    the held annuli of `physics/buffers.py`). The disc proper then holds n particles and
+    (h of the power law at the edge) beyond r_in and for `buffer_out` (None: `buffer`) beyond
+    r_out with particles of the same mass (the inner annulus at most to r_in / 2), and the dict
+    has "buffer" (uint8: 1 inside r_in, 2 outside r_out, 0 in the disc: the held annuli of
+    `physics/buffers.py`). The disc proper then holds n particles and
     disc_mass up to the rings that straddle its edges (+0.2 % at n = 36,000 and 100 neighbours,
     +4.6 % at 1,000 and 40).
     """
@@ -146,15 +148,16 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
         return sigma0 * r ** -slope
 
     m_each = disc_mass / n
-    lo, hi = buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer)
+    buffer_out = buffer if buffer_out is None else buffer_out
+    lo, hi = buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out)
     n_all = int(n) if lo == r_in and hi == r_out else \
         int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
     r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
     r, phi = _place_rings(r_ring, n_ring, rng)
     v_phi = equilibrium_v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
     out = _assemble(r, phi, m_each, sig(r), v_phi, n_neighbours)
-    if buffer > 0.0:
-        out["buffer"] = ((r < r_in) | (r > r_out)).astype(np.uint8)
+    if lo < r_in or hi > r_out:
+        out["buffer"] = ((r < r_in).astype(np.uint8) + 2 * (r > r_out).astype(np.uint8)).astype(np.uint8)
     return out
 
 

@@ -134,4 +134,9 @@ def config_from_attr(text: str) -> dict:
     file written before a section or field existed gets its default (e.g. `mfm.enabled: false`
     in a restart file from before the MFM scheme family): the stored values are kept as they are."""
     from .config import validate
-    return validate(yaml.safe_load(text))
+    stored = yaml.safe_load(text)
+    disc = stored.get("disc") if isinstance(stored, dict) else None
+    if isinstance(disc, dict) and "inner_edge" not in disc:   # written before the edge conditions: held
+        # annuli at both edges where there were any, their damping zones relaxing to the initial state
+        disc.update(inner_edge="held", outer_edge="held", damping_target="initial")
+    return validate(stored)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import config as config_mod, units
-from .initial import buffer_extent
+from .initial import buffer_extent, initial_h, power_law_sigma0
 from .mfm.hydro import MfmParams
 from .physics.viscosity import ViscositySwitches, switches_from_config
 
@@ -50,6 +50,64 @@ class Damping:
     r_out: float             # outer disc edge [AU] (disc.r_out)
     w_out: float             # width of the outer zone [AU]; 0: none
     time: float              # damping timescale [local Kepler periods]
+    mean: bool = False       # relax to the current azimuthal mean (disc.damping_target: mean), else to the start
+
+
+@dataclass(frozen=True)
+class Edges:
+    """The disc's boundary conditions where it has held annuli (`physics/buffers.py`;
+    disc.inner_edge, outer_edge); None without annuli."""
+    inner: str               # the mode of each edge (config.EDGE_MODES); 'free': no annulus there
+    outer: str
+    torque_in: bool          # the annulus passes the viscous stress to the disc (held, follow)
+    torque_out: bool
+    follow_in: bool          # the annulus's Sigma follows the disc's edge annulus (follow, outflow)
+    follow_out: bool
+    r_in: float              # the disc's edges [AU] (disc.r_in, r_out)
+    r_out: float
+    window_in: float         # width [AU] of the disc's edge annulus that the held Sigma follows: the held
+    window_out: float        # annulus's own width, `disc.buffer` initial smoothing lengths at the edge
+    particle_mass: float     # the held particles' mass and Sigma_0 r^-slope their Sigma at a scale of 1
+    sigma0: float
+    slope: float
+
+    @property
+    def any_follow(self):
+        return self.follow_in or self.follow_out
+
+    @property
+    def stress_mask(self):
+        """Some held particles pass no viscous stress (a zero_torque or outflow edge)."""
+        return (self.inner != "free" and not self.torque_in) or (self.outer != "free" and not self.torque_out)
+
+
+def edges_from_config(c: dict) -> Edges | None:
+    """The `Edges` of a disc run with held annuli (disc.buffer > 0), else None."""
+    d = c["disc"]
+    if c["setup"] != "disc" or d["buffer"] <= 0.0 or (d["inner_edge"] == "free" and d["outer_edge"] == "free"):
+        return None
+    n, nnb = d["n_particles"], c["sph"]["n_neighbours"]
+    h_in, h_out = (initial_h(r, n, d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nnb) for r in (d["r_in"], d["r_out"]))
+    lo, hi = buffer_extent(n, d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nnb, d["buffer"])
+    return Edges(inner=d["inner_edge"], outer=d["outer_edge"],
+                 torque_in=d["inner_edge"] in ("held", "follow"), torque_out=d["outer_edge"] in ("held", "follow"),
+                 follow_in=d["inner_edge"] in ("follow", "outflow"), follow_out=d["outer_edge"] in ("follow", "outflow"),
+                 r_in=d["r_in"], r_out=d["r_out"], window_in=d["r_in"] - lo, window_out=hi - d["r_out"],
+                 particle_mass=d["mass"] / n, sigma0=power_law_sigma0(d["mass"], d["r_in"], d["r_out"], d["sigma_slope"]),
+                 slope=d["sigma_slope"])
+
+
+def edge_buffers(d: dict) -> tuple:
+    """(inner, outer): the width of the held annulus beyond each edge [initial smoothing lengths]:
+    disc.buffer, or 0 at a free edge."""
+    return tuple(0.0 if d[edge] == "free" else d["buffer"] for edge in ("inner_edge", "outer_edge"))
+
+
+def removal_radius(mode: str, edge: float, far_side: float) -> float:
+    """Where a disc particle leaves the run at an edge: at the far side of a held annulus that
+    passes the viscous stress (held, follow: the disc continues into it), else at the edge
+    itself (free; zero_torque and outflow, whose annulus only stands in for the gas beyond)."""
+    return far_side if mode in ("held", "follow") else edge
 
 
 @dataclass(frozen=True)
@@ -96,6 +154,7 @@ class RunParams:
     equilibrium_start: str   # 'none', 'particle' or 'binned' (disc.equilibrium_start)
     mfm: MfmParams | None = None  # the MFM scheme family (mfm.enabled) in place of the SPH force terms
     indirect: bool = False   # the indirect term of the star-centred frame (gravity.indirect; fixed planets only)
+    edges: Edges | None = None   # the disc's boundary conditions where it has held annuli
 
     @property
     def n_planets(self):
@@ -126,9 +185,10 @@ class RunParams:
             r_in, r_out = d["boundary_in"] or d["r_in"], d["boundary_out"] or d["r_out"]
             edge_in, edge_out = r_in, r_out
             output = _output(c, r_in, r_out)   # profiles, maps: the disc's own range
-            if d["buffer"] > 0.0:   # particles leave where they leave the held annuli (`physics/buffers.py`)
-                r_in, r_out = buffer_extent(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
-                                            c["sph"]["n_neighbours"], d["buffer"])
+            if d["buffer"] > 0.0:   # where particles leave at each edge (`removal_radius`, `physics/buffers.py`)
+                lo, hi = buffer_extent(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
+                                       c["sph"]["n_neighbours"], *edge_buffers(d))
+                r_in, r_out = removal_radius(d["inner_edge"], r_in, lo), removal_radius(d["outer_edge"], r_out, hi)
         else:
             r0 = c["ring"]["r0"]
             r_in, r_out = c["ring"]["r_in"] * r0, c["ring"]["r_out"] * r0
@@ -143,7 +203,7 @@ class RunParams:
         if c["setup"] == "disc" and (c["disc"]["damping_in"] > 0.0 or c["disc"]["damping_out"] > 0.0):
             d = c["disc"]
             damping = Damping(r_in=d["r_in"], w_in=d["damping_in"], r_out=d["r_out"], w_out=d["damping_out"],
-                              time=d["damping_time"])
+                              time=d["damping_time"], mean=d["damping_target"] == "mean")
         return cls(setup=c["setup"], m_star=c["star_mass"], h_over_r=c["eos"]["h_over_r"], visc=switches, nu=nu,
                    summation=c["sph"]["density"] == "summation", wendland=c["sph"]["kernel"] == "wendland_c4",
                    iad=c["sph"]["gradient"] == "iad0",
@@ -156,7 +216,7 @@ class RunParams:
                    mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"],
                                  exact=c["mfm"]["riemann"] == "exact", central=c["mfm"]["faces"] == "central")
                    if c["mfm"]["enabled"] else None,
-                   indirect=c["gravity"]["indirect"])
+                   indirect=c["gravity"]["indirect"], edges=edges_from_config(c))
 
 
 def _time_unit(c):

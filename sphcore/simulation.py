@@ -30,7 +30,7 @@ import numpy as np
 from . import checkpoint, config as config_mod, driver, failure, initial, integrators, io
 from .derivs import direct, evaluate
 from .failure import SimulationError  # noqa: F401  (part of the API: raised by every failing run)
-from .params import RunParams
+from .params import RunParams, edge_buffers
 from .physics import buffers, damping, sinks
 from .recorder import Recorder
 from .state import Bodies, Counters, Gas, Ledger
@@ -66,6 +66,8 @@ class Simulation:
         self.next_checkpoint = 0.0
         self.stop_requested = None
         self.damping_table = None      # target (r, v_phi) of the wave-damping zones (`physics/damping.py`)
+        self.edge_reference = None     # (M_in, M_out) of the disc's edge annuli at the start (`buffers.follow`)
+        self.edge_scale = (1.0, 1.0)   # the held annuli's Sigma over Sigma_0 at a follow / outflow edge
         self.ledger = Ledger()
         self.counters = Counters()
         self.recorder = Recorder(self.params.output)
@@ -84,7 +86,7 @@ class Simulation:
             gas = initial.disc_particles(d["n_particles"], d["r_in"], d["r_out"], d["mass"],
                                          d["sigma_slope"], par.m_star, par.h_over_r, seed=d["seed"],
                                          pressure_corrected=d["pressure_corrected"], n_neighbours=nnb,
-                                         buffer=d["buffer"])
+                                         buffer=edge_buffers(d)[0], buffer_out=edge_buffers(d)[1])
         else:
             rg = c["ring"]
             gas = initial.ring_particles(rg["n_particles"], rg["tau0"], rg["x_min"], rg["x_max"],
@@ -146,6 +148,9 @@ class Simulation:
         self.evaluate(g.vx, g.vy, g.sigma, resume=not fresh)
         if fresh and self.params.equilibrium_start != "none":
             self._equilibrium_start()
+        edges = self.params.edges
+        if edges is not None and edges.any_follow and self.edge_reference is None:   # the edge annuli now
+            self.edge_reference = buffers.edge_masses(g, self.bodies, edges)
         if self.params.damping is not None:
             self.damping_table = damping.target_table(self.gas, self.bodies, self.params.damping)
         self.integrator.start(self)
@@ -176,6 +181,9 @@ class Simulation:
         if self.damping_table is not None:
             damping.apply(self.gas, self.bodies, self.params.m_star, self.params.damping, self.damping_table,
                           self.t - t0)
+        edges = self.params.edges
+        if edges is not None and edges.any_follow:   # the held annuli's Sigma after the disc's edges
+            self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference)
         for hook in self.hooks.on_step:
             hook(self)
 

@@ -33,11 +33,13 @@ Every sample (every `--every` orbits) records:
              T(R) = sum_{r_i < R} m_i (x_i a_y,i - y_i a_x,i)  with the hydrodynamic acceleration
                     only (the last evaluation's a minus the star's pull, `gas_accel_from_bodies`),
              nu_eff = F / (3 pi Sigma(R) R^2 Omega_K(R)), Sigma(R) = M(|r - R| < dR/2) / (2 pi R dR);
-           nu_torque and nu_reyn are the two parts. (The torque includes pressure, viscosity, AV;
-           XSPH moves particles but exerts no force, so its transport is not in T.) With held
-           annuli T is NaN: their own force rows are not evaluated, so the pull of the inner
-           annulus on the disc's edge does not cancel in the sum (the nu_eff measured with
-           annuli while those rows were still evaluated is in CHANGELOG.md, 2026-12-19);
+           nu_torque and nu_reyn are the two parts; profile_r, profile_nu_torque, profile_nu_reyn:
+           the same at 1.25, 1.5, ..., 9.25 AU (disc set-ups), the radial profile of the
+           transport. (The torque includes pressure, viscosity, AV; XSPH moves particles but
+           exerts no force, so its transport is not in T.) With held annuli T sums their
+           particles too, with their force rows from a diagnostic evaluation of a copy of the
+           state (`held_force_rows`: a run does not evaluate them), so that the pull of the inner
+           annulus on the disc's edge cancels in the sum as every other pair's does;
   mass     disc mass between the disc's boundaries / initial, lost_in / lost_out (fractions: removed, or
            beyond a boundary in a held annulus); mass_integrated: all disc particles / initial;
   p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
@@ -67,7 +69,10 @@ from sphcore import units  # noqa: E402
 from sphcore.config import validate  # noqa: E402
 from sphcore.diagnostics import radial_velocity_noise  # noqa: E402
 from sphcore.physics.gravity import gas_accel_from_bodies  # noqa: E402
+from sphcore.derivs import evaluate  # noqa: E402
 from sphcore.simulation import Simulation  # noqa: E402
+from sphcore.state import Bodies, Gas  # noqa: E402
+from sphcore.workspace import Workspace  # noqa: E402
 from sphcore.sph import kernels  # noqa: E402
 
 NU0_CODE = units.nu_cgs_to_code(1.0e15)
@@ -89,6 +94,18 @@ def base_config(setup, n):
         cfg["planets"] = [{"mass": 1.0, "a": 5.2, "orbit": "fixed", "accretion": "none"}]
         cfg["gravity"] = {"gas_softening": 0.63}
     return cfg
+
+
+def held_force_rows(sim):
+    """(ax, ay) of every particle, the held ones' force rows included, from one evaluation of a
+    copy of the run's state (in the run's particle order)."""
+    g, b = sim.gas, sim.bodies
+    copy = Gas(**{name: a.copy() for name, a in g.arrays()})
+    bodies = Bodies(**{name: getattr(b, name).copy() for name in Bodies.FIELDS})
+    evaluate(sim.params, copy, bodies, copy.vx, copy.vy, copy.sigma, Workspace(), held_forces=True)
+    by_id = np.argsort(copy.pid)   # the copy was sorted: back to the run's order by particle id
+    order = by_id[np.searchsorted(copy.pid[by_id], g.pid)]
+    return copy.ax[order], copy.ay[order]
 
 
 def measure(sim, setup, h_over_r):
@@ -122,16 +139,17 @@ def measure(sim, setup, h_over_r):
     s = (r >= a_lo) & (r < a_hi)
     alpha_r = float(np.sum(m[s] * dvr[s] * dvp[s]) / np.sum(m[s] * cs[s] ** 2)) if s.any() else float("nan")
     # hydrodynamic acceleration: the evaluation's a minus the star's (and bodies') pull
+    ax_all, ay_all = g.ax, g.ay
+    if g.buffer is not None:
+        # The torque of the particles outside R on those inside R is the sum over the particles
+        # inside R only if the pair forces inside R cancel: the held annuli's own force rows,
+        # which a run does not evaluate, from a diagnostic evaluation of a copy of the state
+        # (`derivs.evaluate(held_forces=True)`; the run is not touched)
+        ax_all, ay_all = held_force_rows(sim)
     gx, gy = np.zeros_like(x), np.zeros_like(x)
     gas_accel_from_bodies(g.x, g.y, b.x, b.y, b.m, sim.derivs.eps2, gx, gy)
-    ahx, ahy = g.ax - gx, g.ay - gy
+    ahx, ahy = ax_all - gx, ay_all - gy
     torque = m * (x * ahy - y * ahx)
-    # The torque of the particles outside R on those inside R is the sum over the particles
-    # inside R only if the pair forces inside R cancel. The held annuli's own force rows are not
-    # evaluated, so the pull of the inner annulus on the disc's edge would not cancel: with held
-    # particles the torque part of nu_eff is not measured (NaN).
-    if g.buffer is not None:
-        torque = np.full_like(torque, np.nan)
     nu_t, nu_r = [], []
     dR = 0.2
     for R in radii:
@@ -142,6 +160,16 @@ def measure(sim, setup, h_over_r):
         norm = 3 * math.pi * sig * R * R * math.sqrt(m_star / R ** 3) * NU0_CODE
         nu_t.append(-T / norm if norm > 0 else float("nan"))
         nu_r.append(rey / norm if norm > 0 else float("nan"))
+    # the same across the whole disc (setup disc: 1.5-9 AU), for the radial profile of nu_eff
+    prof_r, prof_t, prof_rey = [], [], []
+    if setup != "annulus":
+        for R in np.arange(1.25, 9.26, 0.25):
+            band = np.abs(r - R) < 0.5 * dR
+            sig = float(np.sum(m[band])) / (2 * math.pi * R * dR)
+            norm = 3 * math.pi * sig * R * R * math.sqrt(m_star / R ** 3) * NU0_CODE
+            prof_r.append(float(R))
+            prof_t.append(-float(np.sum(torque[r < R])) / norm if norm > 0 else float("nan"))
+            prof_rey.append((R / dR) * float(np.sum(m[band] * dvr[band] * dvp[band])) / norm if norm > 0 else float("nan"))
     ph = float(math.hypot(np.sum(m * ahx), np.sum(m * ahy)) / max(np.sum(m * np.hypot(ahx, ahy)), 1e-300))
     lh = float(np.sum(torque) / max(np.sum(np.abs(torque)), 1e-300))
     sel = (r > 5.0) & (r < 5.4)
@@ -149,6 +177,7 @@ def measure(sim, setup, h_over_r):
     return {"rms": rms, "rms_max": float(np.nanmax(rms_in)), "alpha_R": alpha_r,
             "radii": radii, "nu_torque": nu_t, "nu_reyn": nu_r,
             "nu_eff": [a + c for a, c in zip(nu_t, nu_r)],
+            "profile_r": prof_r, "profile_nu_torque": prof_t, "profile_nu_reyn": prof_rey,
             "p_hydro": ph, "l_hydro": lh, "lz": float(np.sum(m * (x * g.vy - y * g.vx))),
             "hH": hH}
 

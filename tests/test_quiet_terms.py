@@ -126,7 +126,7 @@ def test_damping_zones_relax_to_target():
     vx = np.array([0.3, 0.3, 0.3])          # v_r
     vy = np.array([2.0, 2.0, 2.0])          # v_phi
     tab_r, tab_v = np.array([1.0, 10.0]), np.array([1.0, 1.0])
-    n = damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 0.2, 10.0, 1.0, tab_r, tab_v, 1e3, 0.1)
+    n = damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 0.2, 10.0, 1.0, tab_r, tab_v, 1e3, 0.1, np.empty(0))
     assert n == 2
     assert abs(vx[0]) < 1e-12 and abs(vy[0] - 1.0) < 1e-12 and abs(vx[2]) < 1e-12
     assert abs(vy[2] - 1.0) < 1e-12

@@ -36,9 +36,10 @@ def stress(grad, nu, sigma, out):
     return out
 
 
-def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer, ax, ay):
+def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer, ax, ay, stress_w=None):
     """The gradient pass (rows `need`, None: all), the stress and the force pass (rows
-    `force_rows`) into ax, ay. Returns (div, n_nb, tau (n, 3) or (1, 3) zeros without shear,
+    `force_rows`) into ax, ay; stress_w: the per-particle weights of the viscous flux
+    (`passes.mfm_force`; None: all 1). Returns (div, n_nb, tau (n, 3) or (1, 3) zeros without shear,
     gradv (4, n) the unlimited velocity gradient, vsig)."""
     n = x.size
     mp = params.mfm
@@ -60,5 +61,5 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
                             mp.pair_overshoot, want_shear, every_row(force_rows, n, ws),
                             out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
                             wendland=wendland, exact=True if mp.exact else None,
-                            central=True if mp.central else None)
+                            central=True if mp.central else None, stress_w=stress_w if want_shear else None)
     return div, n_nb, tau, grad[2:], vsig

@@ -198,7 +198,7 @@ def pair_limit(q_face, qi, qj, overshoot):
 
 
 def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot,
-              want_shear, active=None, out=None, wendland=None, exact=None, central=None):
+              want_shear, active=None, out=None, wendland=None, exact=None, central=None, stress_w=None):
     """Hydrodynamic acceleration of the MFM faces and the signal velocity.
 
     For every pair with W_ij > 0 (module docstring for A_ij): the face at the midpoint
@@ -229,17 +229,21 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
     antisymmetric as A_ij is: each pair's pressure flux is then central and conserves angular
     momentum as well as linear momentum (the viscous flux tau_ij . A_ij is not central, as
     Flebbe's stress is not), at the price of the faces' linear consistency (the reconstruction
-    keeps its matrix gradients)."""
+    keeps its matrix gradients).
+
+    stress_w (None: all 1): a weight per particle, 1 or 0; the viscous flux of pair ij is
+    multiplied by w_i w_j, so a particle of weight 0 exchanges no viscous stress (the held annuli
+    of a zero-torque edge, `physics.buffers.stress_weights`); the pressure flux is unchanged."""
     n = x.size
     if out is None:
         out = (np.zeros(n), np.zeros(n), np.zeros(n), np.empty((N_GRAD + 3, n)))
     return _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear,
-                      every_row(active, n), out, wendland, exact, central)
+                      every_row(active, n), out, wendland, exact, central, stress_w)
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear, active, out,
-               wendland, exact, central):
+               wendland, exact, central, stress_w):
     """The compiled work of `mfm_force`, every argument given (`leafpass.every_row`); the rows
     not evaluated get vsig 0."""
     n = x.size
@@ -327,6 +331,11 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
                     t0 = 0.5 * (ti0 + tx[j])
                     t1 = 0.5 * (ti1 + txy[j])
                     t2 = 0.5 * (ti2 + ty[j])
+                    if stress_w is not None:   # no viscous flux to or from a particle of weight 0
+                        wij = stress_w[i] * stress_w[j]
+                        t0 *= wij
+                        t1 *= wij
+                        t2 *= wij
                     fx += t0 * a_x + t1 * a_y
                     fy += t1 * a_x + t2 * a_y
                 approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)

@@ -1,4 +1,6 @@
-"""Open boundaries that make no edge: held annuli of particles beyond them (`disc.buffer`).
+"""The disc's boundaries: held annuli of particles beyond them (`disc.buffer`), and the
+conditions they set at each edge (`disc.inner_edge`, `disc.outer_edge`; `edge_masses`, `follow`,
+`stress_weights` below).
 
 With the open boundaries at the disc's edges (the paper's set-up) every edge is a free surface:
 it expands into the vacuum at about the sound speed and whatever crosses the boundary is
@@ -23,6 +25,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..analytic import equilibrium_v_phi
+
+INNER, OUTER = 1, 2   # gas.buffer of a held particle beyond the inner and the outer edge (0: the disc's own)
 
 
 def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
@@ -79,3 +83,75 @@ def hold(gas, bodies, t, vel=()):
         _held_orbits(gas.buffer, gas.b_r, gas.b_omega, gas.b_phase, float(bodies.x[0]), float(bodies.y[0]),
                      float(bodies.vx[0]), float(bodies.vy[0]), float(t), gas.x, gas.y, gas.vx, gas.vy, ux, uy)
     hold_sigma(gas, gas.sigma)
+
+
+# ---------------------------------------------------------------- the conditions at each edge
+# (`params.Edges`; docs/physics.md, "Boundaries"):
+#   held         the annulus keeps Sigma_0 and passes the viscous stress: the power-law disc continued
+#                (its viscous couple included), particles removed at the annulus's far side;
+#   zero_torque  the annulus keeps Sigma_0 (pressure) and passes no viscous stress: no torque acts
+#                through the edge, nu Sigma -> 0 there as at a zero-torque boundary; removed at the edge;
+#   follow       the annulus's Sigma (and its particles' masses) follows the disc's own edge annulus,
+#                Sigma_held(r, t) = s(t) Sigma_0(r), s(t) = M_w(t) / M_w(0) (`edge_masses`), like the
+#                zero-gradient ghost cells of a grid code's outflow boundary; torque passed; removed at
+#                the far side;
+#   outflow      follow and zero_torque: the zero-torque open edge; removed at the edge.
+
+
+def assign_edges(gas, bodies, r_in, r_out):
+    """gas.buffer as INNER / OUTER by each held particle's distance to the star (files written
+    before the two codes had 1 for both)."""
+    if gas.buffer is None:
+        return
+    r = np.hypot(gas.x - bodies.x[0], gas.y - bodies.y[0])
+    held = gas.buffer != 0
+    gas.buffer = np.where(held, np.where(r > 0.5 * (r_in + r_out), OUTER, INNER), 0).astype(np.uint8)
+
+
+def edge_masses(gas, bodies, edges):
+    """(M_in, M_out): the mass of the disc's own particles in its edge annuli, weighted by a ramp
+    that falls from 1 at the edge to 0 at the window's far side,
+
+        M_in = sum_i m_i max(0, 1 - (r_i - r_in) / w_in)   over r_i >= r_in,
+
+    (M_out likewise from r_out inwards), w the held annulus's width (`params.Edges.window_in`):
+    the mass the held annulus's neighbours carry. The ramp makes a particle's weight change
+    smoothly as it moves, so a lattice ring crossing the window's far side adds no jump."""
+    own = gas.buffer == 0
+    r = np.hypot(gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0])
+    m = gas.m[own]
+    w_in = np.clip(1.0 - (r - edges.r_in) / edges.window_in, 0.0, 1.0) * (r >= edges.r_in)
+    w_out = np.clip(1.0 - (edges.r_out - r) / edges.window_out, 0.0, 1.0) * (r <= edges.r_out)
+    return float(np.dot(m, w_in)), float(np.dot(m, w_out))
+
+
+def follow(gas, bodies, edges, reference):
+    """The held annuli of the follow and outflow edges at the scale s = M_w / M_w(0) of their disc
+    edge annulus (`edge_masses`; reference = (M_in(0), M_out(0))): mass s m_0 and Sigma
+    s Sigma_0 b_r^-slope (b_sigma, which `hold_sigma` writes into every evaluation). Returns
+    (s_in, s_out), NaN at an edge that does not follow."""
+    m_in, m_out = edge_masses(gas, bodies, edges)
+    scales = []
+    for code, on, mass, ref in ((INNER, edges.follow_in, m_in, reference[0]), (OUTER, edges.follow_out, m_out,
+                                                                                reference[1])):
+        if not on:
+            scales.append(math.nan)
+            continue
+        s = mass / ref if ref > 0.0 else 0.0
+        rows = np.flatnonzero(gas.buffer == code)
+        gas.m[rows] = s * edges.particle_mass
+        gas.b_sigma[rows] = s * edges.sigma0 * gas.b_r[rows] ** -edges.slope
+        scales.append(s)
+    return tuple(scales)
+
+
+def stress_weights(gas, edges, out):
+    """Per particle 1, or 0 for a held particle at an edge that passes no viscous stress
+    (zero_torque, outflow): the MFM force pass multiplies each pair's viscous flux by the two
+    weights, so no stress acts between the disc and such an annulus (`mfm.passes.mfm_force`)."""
+    out[:] = 1.0
+    if not edges.torque_in:
+        out[gas.buffer == INNER] = 0.0
+    if not edges.torque_out:
+        out[gas.buffer == OUTER] = 0.0
+    return out

@@ -4,7 +4,9 @@ Inside a ramp of width w_in next to the inner disc edge r_in and w_out next to t
 r_out,
     R(r) = ((r_in + w_in - r) / w_in)^2     for r < r_in + w_in
          = ((r - (r_out - w_out)) / w_out)^2 for r > r_out - w_out      (capped at 1)
-the velocity relaxes towards the initial equilibrium, v_r -> 0 and v_phi -> v_phi,0(r),
+the velocity relaxes towards the initial equilibrium, v_r -> 0 and v_phi -> v_phi,0(r)
+(disc.damping_target: initial), or towards the current azimuthal means of v_r and v_phi in
+narrow radial bins (mean: the waves are damped, the mean flow is not),
     dv/dt = -(v - v_0) R(r) / tau,   tau = damping_time * 2 pi / Omega_K(r),
 applied after each step (each cycle of individual steps) as v_0 + (v - v_0) exp(-dt R / tau)
 (`damp_zones`). The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
@@ -40,10 +42,11 @@ def table_value(r, tab_r, tab_v):
 
 
 @njit(parallel=True, cache=True)
-def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time):
+def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time, tab_vr):
     """Wave-damping zones (module docstring), in place on vx, vy. tab_r, tab_v: the target
     v_phi,0(r) as a table (increasing tab_r; linear interpolation, beyond its ends the end value
-    scaled as Kepler, v ~ r^-1/2: a constant would be super-Keplerian outside and fling particles out).
+    scaled as Kepler, v ~ r^-1/2: a constant would be super-Keplerian outside and fling particles out);
+    tab_vr: the target v_r on the same radii (beyond its ends the end value), or empty: v_r -> 0.
     Star at (x0, y0). w_in or w_out = 0 switches that zone off. Returns the number of particles
     inside a zone."""
     n = x.size
@@ -74,7 +77,15 @@ def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, ta
             vp0 = tab_v[-1] * math.sqrt(tab_r[-1] / r)
         else:
             vp0 = table_value(r, tab_r, tab_v)
-        vr = vr * f
+        vr0 = 0.0
+        if tab_vr.size:
+            if r < tab_r[0]:
+                vr0 = tab_vr[0]
+            elif r > tab_r[-1]:
+                vr0 = tab_vr[-1]
+            else:
+                vr0 = table_value(r, tab_r, tab_vr)
+        vr = vr0 + (vr - vr0) * f
         vp = vp0 + (vp - vp0) * f
         vx[i] = (vr * dx - vp * dy) / r
         vy[i] = (vr * dy + vp * dx) / r
@@ -96,16 +107,34 @@ def radial_table(r, v, m, r_lo, r_hi, n_bins):
 def target_table(gas, bodies, damping):
     """The zones' target v_phi,0(r): the mass-weighted mean v_phi of the particles in radial bins
     of a quarter of the median h over the disc (r_in, r_out)."""
+    return _mean_tables(gas, bodies, damping)[:2]
+
+
+def _mean_tables(gas, bodies, damping):
+    """(bin radii, mean v_phi, mean v_r): mass-weighted means of the disc's own particles in radial
+    bins of a quarter of their median h over (r_in, r_out)."""
     x, y, vx, vy, m, h = gas.own("x", "y", "vx", "vy", "m", "h")   # not the held annuli of `buffers.py`
     dx, dy = x - bodies.x[0], y - bodies.y[0]
     r = np.hypot(dx, dy)
     vphi = (dx * vy - dy * vx) / r
+    vr = (dx * vx + dy * vy) / r
     n_bins = max(20, int((damping.r_out - damping.r_in) / (0.25 * float(np.median(h)))))
-    return radial_table(r, vphi, m, damping.r_in, damping.r_out, n_bins)
+    tab_r, tab_vphi = radial_table(r, vphi, m, damping.r_in, damping.r_out, n_bins)
+    return tab_r, tab_vphi, radial_table(r, vr, m, damping.r_in, damping.r_out, n_bins)[1]
+
+
+_NO_TABLE = np.empty(0)
 
 
 def apply(gas, bodies, m_star, damping, table, dt):
-    """The damping zones over dt, in place on gas.vx, gas.vy; returns the number of particles in a zone."""
-    tab_r, tab_v = table
+    """The damping zones over dt, in place on gas.vx, gas.vy; returns the number of particles in a zone.
+    damping.mean (disc.damping_target: mean): the target is the azimuthal mean of v_phi and v_r
+    now, in the bins of `target_table` (the waves are damped, the disc's mean flow, its viscous
+    inflow included, passes); else the table given (the start's v_phi) and v_r = 0."""
+    if damping.mean:
+        tab_r, tab_v, tab_vr = _mean_tables(gas, bodies, damping)
+    else:
+        (tab_r, tab_v), tab_vr = table, _NO_TABLE
     return damp_zones(gas.x, gas.y, gas.vx, gas.vy, float(bodies.x[0]), float(bodies.y[0]), m_star,
-                      damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time)
+                      damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time,
+                      tab_vr)
