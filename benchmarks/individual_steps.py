@@ -143,6 +143,7 @@ def worker(a):
         orbits = s.t / unit
         edges, individual, c = s.params.output.r_edges, s.params.integrator.individual, s.counters
         gas = s.gas
+        between, beyond_in, beyond_out = s.mass_split()   # the disc's own particles (no held annuli)
         out[k] = {
             "profile": prof[-1].tolist(),
             "profile_mean": np.mean(prof[window], axis=0).tolist(),
@@ -154,10 +155,10 @@ def worker(a):
                 "steps": s.step_count, "evaluations": c.evaluations, "updates": c.updates,
                 "updates_per_orbit": c.updates / orbits, "woken": c.woken,
                 "gradient_rows_per_orbit": (c.gradient_rows if individual else c.updates) / orbits,
-                "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(gas.n),
-                "disc_mass_final": float(gas.m.sum()),
-                "mass_budget_error": float((gas.m.sum() + s.ledger.lost_inner + s.ledger.lost_outer
-                                            + s.bodies.accreted.sum() - s.mass_initial) / s.mass_initial),
+                "wall_s": wall[k], "cpu_s": cpu[k], "n_final": int(gas.n_disc),
+                "disc_mass_final": between,
+                "mass_budget_error": float((between + beyond_in + beyond_out + s.ledger.lost_inner + s.ledger.lost_outer
+                                            + s.bodies.accreted[1:].sum() - s.mass_initial) / s.mass_initial),
                 "potential_exact_mean": float(np.mean(ideal)) if k == "individual" else "",
                 "potential_rungs_mean": float(np.mean(rungs)) if k == "individual" else "",
                 "load_start": load0, "load_end": _util.load_average(),

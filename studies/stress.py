@@ -34,10 +34,17 @@ cores of a loaded machine:
   or stops with an explicit SimulationError; the final state is checked for non-finite values.
 - conservation: the migration setup (disc 2-13 AU, 3.33e-3 Msun, 1 Mjup at 5.2 AU free and
   growing from t = 0, no relaxation), N = 800, 40 neighbours, 200 steps per planet orbit,
-  30,900 yr. Mass budget disc + accreted + lost(inner) + lost(outer) - initial, relative to
-  the initial mass; angular momentum budget L(t) + L carried off through each boundary + L
-  removed at accretion - L(0) (the residual is the dynamics' own non-conservation: gas feels
-  the planet inside its Roche lobe, the planet does not feel that gas).
+  30,900 yr. Mass budget disc + beyond(inner) + beyond(outer) + accreted + lost(inner) +
+  lost(outer) - initial, relative to the initial mass (disc: the disc's own particles between
+  its boundaries; beyond: its particles past a boundary on their way through a held annulus);
+  angular momentum budget L(t) + L carried off through each boundary + L removed at accretion
+  - L(0), L of the disc's own particles and the bodies (the residual is the dynamics' own
+  non-conservation: gas feels the planet inside its Roche lobe, the planet does not feel that
+  gas; the held annuli and the damping zones exchange angular momentum with the disc).
+
+Every mass, particle number and angular momentum here is the disc's own particles' (`Gas.disc`):
+the held annuli beyond the boundaries (`disc.buffer`, on in the default scheme) are no part of
+the disc, and at a follow or outflow edge their masses change with the disc's edge.
 """
 from __future__ import annotations
 
@@ -116,34 +123,51 @@ def cases(quick=False):
 
 
 # ---------------------------------------------------------------------------------- worker
-def total_lz(sim):
-    """Total angular momentum about the origin, gas + bodies."""
-    import numpy as np
+def disc_lz(sim):
+    """Angular momentum about the origin of the disc's own particles (the held annuli left out)
+    and the bodies: the records' `lz`."""
+    from sphcore import diagnostics
     g, b = sim.gas, sim.bodies
-    return float(np.sum(g.m * (g.x * g.vy - g.y * g.vx)) + np.sum(b.m * (b.x * b.vy - b.y * b.vx)))
+    x, y, vx, vy, m = g.own("x", "y", "vx", "vy", "m")
+    return diagnostics.angular_momentum(x, y, vx, vy, m, b.x, b.y, b.vx, b.vy, b.m)
 
 
 class Tracker:
-    """Watches a run through its hooks (the run itself is unchanged): the largest energy ratio
-    v^2 r / (G M_star) of any step, and the angular momentum carried off by removed particles,
-    per channel (inner boundary, outer boundary, accretion).
+    """Watches a run (the run itself is unchanged): the largest energy ratio v^2 r / (G M_star)
+    of any step, and the angular momentum carried off by removed particles, per channel (inner
+    boundary, outer boundary, accretion).
 
     The energy check of a step looks at the state before that step's removal, so the ratio is
     taken both in `removal` (all particles still there) and in `step` (after the step: the
     same state when nothing was removed, a subset of it otherwise), and of the state a run
     stopped in (`stopped`). The Lz of the particles removed through a boundary is summed from
-    the removal codes; the accretion channel is what else the removal changed, total Lz before
-    (`removal`) - total Lz after (the next `step`) - inner - outer (global stepping: nothing
-    else changes Lz between the removal and the end of the step)."""
+    the removal codes (held particles are never removed); the accretion channel is what else
+    the removal changed: `disc_lz` just before sim.remove_particles - just after - inner - outer
+    (the run's remove_particles is wrapped, so nothing else that changes Lz in the step, such as
+    the damping zones, enters the channel). Global stepping only: with individual steps the
+    accreted particles' velocities are the half-kicked ones, not gas.vx, gas.vy."""
 
     def __init__(self, sim):
         if sim.params.integrator.individual:
             raise ValueError("Tracker: the accretion channel's Lz needs global stepping")
         self.emax = 0.0
         self.lz_in = self.lz_out = self.lz_acc = 0.0
-        self.pending = None      # (Lz before, inner, outer) of a removal not yet closed
+        self.boundary_lz = (0.0, 0.0)   # Lz removed through (inner, outer) in the removal under way
         sim.hooks.on_removal.append(self.removal)
         sim.hooks.on_step.append(self.step)
+        plain = sim.remove_particles
+
+        def remove_particles(vel=None):
+            before = disc_lz(sim)
+            self.boundary_lz = (0.0, 0.0)
+            try:
+                plain(vel)
+            finally:   # also when the removal emptied the run (a SimulationError)
+                inner, outer = self.boundary_lz
+                self.lz_in += inner
+                self.lz_out += outer
+                self.lz_acc += (before - disc_lz(sim)) - inner - outer
+        sim.remove_particles = remove_particles
 
     def energy(self, sim):
         if sim.gas.n:
@@ -155,28 +179,16 @@ class Tracker:
         self.energy(sim)
         g = sim.gas
         lz = g.m * (g.x * g.vy - g.y * g.vx)
-        inner, outer = float(lz[code == 1].sum()), float(lz[code == 2].sum())
-        self.pending = (total_lz(sim), inner, outer)
-
-    def close_removal(self, sim):
-        if self.pending is not None:
-            before, inner, outer = self.pending
-            self.pending = None
-            self.lz_in += inner
-            self.lz_out += outer
-            self.lz_acc += (before - total_lz(sim)) - inner - outer
+        self.boundary_lz = (float(lz[code == 1].sum()), float(lz[code == 2].sum()))
 
     def step(self, sim):
-        self.close_removal(sim)
         self.energy(sim)
 
     def stopped(self, sim, exc):
         """After a SimulationError: the checks after the evaluation (energy, timestep floor)
-        raise with the state they checked; a removal that emptied the run is not closed."""
+        raise with the state they checked."""
         if sim.gas.n == 0:
-            self.pending = None
             return
-        self.close_removal(sim)
         tb = exc.__traceback__
         while tb.tb_next is not None:
             tb = tb.tb_next
@@ -188,8 +200,9 @@ def _profile(sim):
     import numpy as np
     from sphcore import diagnostics
     edges = np.linspace(*PROFILE_EDGES)
-    g, b = sim.gas, sim.bodies
-    return diagnostics.azimuthal_profile(g.x, g.y, g.m, edges, centre=(b.x[0], b.y[0]))
+    b = sim.bodies
+    x, y, m = sim.gas.own("x", "y", "m")   # the disc's own particles
+    return diagnostics.azimuthal_profile(x, y, m, edges, centre=(b.x[0], b.y[0]))
 
 
 def _snapshot(sim):
@@ -245,7 +258,7 @@ def run_case(case):
     sim = Simulation.from_config(cfg, log=lambda m: None)
     track = Tracker(sim)
     unit = sim.params.output.time_unit
-    lz0 = total_lz(sim)
+    lz0 = disc_lz(sim)
     status, message = "ran", ""
     snaps, series = [], []
     next_snap = case.get("snap_from", math.inf) * unit
@@ -254,13 +267,15 @@ def run_case(case):
     every_series = 500.0 * unit if case["part"] == "conservation" else math.inf
 
     def budget():
-        disc = float(sim.gas.m.sum())
+        disc, beyond_in, beyond_out = sim.mass_split()   # the disc's own particles only
         acc = float(sim.bodies.accreted[1:].sum())
         led = sim.ledger
-        m_res = (disc + acc + led.lost_inner + led.lost_outer - sim.mass_initial) / sim.mass_initial
-        lz = total_lz(sim)
+        m_res = (disc + beyond_in + beyond_out + acc + led.lost_inner + led.lost_outer
+                 - sim.mass_initial) / sim.mass_initial
+        lz = disc_lz(sim)
         a, e = sim.elements()
-        return dict(t=sim.t / unit, n=sim.gas.n, disc_mass=disc, accreted=acc,
+        return dict(t=sim.t / unit, n=sim.gas.n_disc, disc_mass=disc, beyond_inner=beyond_in,
+                    beyond_outer=beyond_out, accreted=acc,
                     lost_inner=led.lost_inner, lost_outer=led.lost_outer, mass_residual=m_res,
                     lz=lz / lz0, lz_lost_inner=track.lz_in / lz0, lz_lost_outer=track.lz_out / lz0,
                     lz_accretion=track.lz_acc / lz0,
@@ -284,8 +299,8 @@ def run_case(case):
     finite = all(bool(np.all(np.isfinite(getattr(g, k)))) for k in ("x", "y", "vx", "vy", "sigma", "h"))
     row = dict(part=case["part"], name=case["name"], status=status, message=message,
                t_end=sim.t / unit, until=case["until"], steps=sim.step_count,
-               n_end=g.n, n_start=cfg["disc"]["n_particles"],
-               mass_left=float(g.m.sum()) / sim.mass_initial,
+               n_end=g.n_disc, n_start=cfg["disc"]["n_particles"],
+               mass_left=sim.mass_split()[0] / sim.mass_initial,   # between the boundaries
                emax=track.emax, finite_state=finite, wall_s=round(wall, 1))
     extra = {}
     if case["part"] == "safety":
@@ -375,6 +390,7 @@ def summary_md(rows_by_part, wall_total, args):
                   "| quantity | value |", "| --- | --- |",
                   f"| outcome | {r['status']} to t = {r['t_end']:.4g} yr, {r['steps']} steps |",
                   f"| disc mass left / initial | {r['mass_left']:.4f} |",
+                  f"| beyond the inner / outer boundary, in transit [Msun] | {r['beyond_inner']:.4g} / {r['beyond_outer']:.4g} |",
                   f"| accreted / lost inner / lost outer [Msun] | {r['accreted']:.4g} / {r['lost_inner']:.4g} / {r['lost_outer']:.4g} |",
                   f"| mass budget residual (relative) | {r['mass_residual']:.2e} |",
                   f"| L(t)/L(0) | {r['lz']:.5f} |",
