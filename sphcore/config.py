@@ -48,6 +48,10 @@ DEFAULTS = {
         "buffer": (0.0, float, "width of held annuli beyond both open boundaries (the disc continued on circular "
                                "orbits, so the boundaries are no free edges), in initial smoothing lengths at the "
                                "edge (the kernel's support is 2); 0: none"),
+        "max_h_over_H": (0.0, float, "largest initial h/H (h the smoothing length, H the scale height): inside the "
+                                     "radius where equal-mass particles would exceed it the particles are lighter, "
+                                     "m ~ r^(2 - sigma_slope), so h/H stays at it (initial.mass_law); 0: equal "
+                                     "masses (the paper's)"),
         "inner_edge": (EDGE_MODES, str, "the inner boundary's condition (docs/physics.md, \"Boundaries\"): held annuli "
                                         "at Sigma_0 that pass the viscous torque (held), none (free, the paper's), "
                                         "held annuli at Sigma_0 that pass no viscous stress (zero_torque), held annuli "
@@ -281,7 +285,7 @@ def _check_physics(cfg):
         _positive(cfg, field)
     for field in ("viscosity.nu", "viscosity.bulk_f", "viscosity.xsph_x", "viscosity.mg_alpha",
                   "viscosity.mg_beta", "viscosity.rav_alpha", "viscosity.rav_beta", "viscosity.rav_eta_crit",
-                  "disc.damping_in", "disc.damping_out", "disc.buffer", "gravity.delta",
+                  "disc.damping_in", "disc.damping_out", "disc.buffer", "disc.max_h_over_H", "gravity.delta",
                   "output.t_ref_radius",
                   "output.profile_r_min", "output.profile_r_max"):
         _positive(cfg, field, allow_zero=True)
@@ -348,6 +352,16 @@ def _check_physics(cfg):
             if d["boundary_in"] or d["boundary_out"]:
                 raise ConfigError("disc.buffer: the held annuli continue the disc beyond its edges, which must be "
                                   "the open boundaries (disc.boundary_in/out = 0)")
+        if d["max_h_over_H"] and d["sigma_slope"] >= 2.0:
+            raise ConfigError(f"disc.max_h_over_H: needs disc.sigma_slope < 2 (h/H falls outwards only then), got "
+                              f"{d['sigma_slope']}")
+        if d["max_h_over_H"]:
+            from .initial import mass_law
+            try:
+                mass_law(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], cfg["sph"]["n_neighbours"],
+                         cfg["eos"]["h_over_r"], d["max_h_over_H"])
+            except ValueError as exc:
+                raise ConfigError(f"disc.{exc}") from None
         for edge in ("inner_edge", "outer_edge"):
             mode = d[edge]
             if mode in ("held", "free"):

@@ -18,11 +18,15 @@ N_k ~ 2 pi r dl Sigma / m = 2 pi r / dl, i.e. azimuthal spacing ~ radial spacing
 radius is the annulus' mass median; the ring gets a random azimuthal phase from a seeded
 numpy Generator.  Finally the particle masses are set to M_total / N so the total is exact.
 """
+from dataclasses import dataclass
+
 import numpy as np
 
 from .analytic import equilibrium_v_phi, viscous_ring_dlog_sigma, viscous_ring_sigma
 
 __all__ = [
+    "MassLaw",
+    "mass_law",
     "power_law_sigma0",
     "power_law_sigma",
     "disc_particles",
@@ -95,37 +99,101 @@ def _assemble(r, phi, m_each, sigma, v_phi, n_neighbours):
         "y": r * sin_p,
         "vx": -v_phi * sin_p,
         "vy": v_phi * cos_p,
-        "m": np.full(n, m_each),
+        "m": np.array(np.broadcast_to(m_each, (n,)), dtype=np.float64),
         "sigma": sigma,
         # initial guess: N_nb particles inside the support radius 2h, pi (2h)^2 Sigma = N_nb m
         "h": 0.5 * np.sqrt(n_neighbours * m_each / (np.pi * sigma)),
     }
 
 
-def initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours):
+@dataclass(frozen=True)
+class MassLaw:
+    """The particle mass of the power-law disc against radius (`mass_law`):
+
+        m(r) = m_out min(1, r / r_b)^(2 - slope),
+
+    equal masses m_out beyond r_b, and inside r_b lighter particles whose initial h/H stays at
+    its value at r_b (h ~ sqrt(m / Sigma), H ~ r: h/H constant needs m ~ Sigma r^2 ~ r^(2-slope)).
+    r_b = 0: equal masses everywhere."""
+    m_out: float
+    r_b: float = 0.0
+    exponent: float = 0.0
+
+    def mass(self, r):
+        r = np.asarray(r, dtype=np.float64)
+        if self.r_b <= 0.0:
+            return np.full(r.shape, self.m_out)
+        return self.m_out * np.minimum(1.0, r / self.r_b) ** self.exponent
+
+
+def mass_law(n, r_in, r_out, disc_mass, slope, n_neighbours, h_over_r=0.05, max_h_over_H=0.0):
+    """The `MassLaw` of n particles holding disc_mass on [r_in, r_out]: equal masses disc_mass / n
+    (max_h_over_H = 0, the paper's), or the law whose initial h/H (h of `initial_h`, H = (H/r) r)
+    is nowhere above max_h_over_H, with n particles in all: equal masses m_out where their h/H is
+    below it, and inside r_b, where equal masses m_out would reach it, m ~ r^(2 - slope). m_out
+    from n = int 2 pi r Sigma / m(r) dr (bisection in log m_out: the count falls as m_out, and with
+    it r_b, grows, to its least value, h/H = max_h_over_H everywhere, at r_b = r_out; ValueError
+    if n is fewer)."""
+    if max_h_over_H <= 0.0:
+        return MassLaw(disc_mass / n)
+    sigma0 = power_law_sigma0(disc_mass, r_in, r_out, slope)
+    coeff = 0.5 * np.sqrt(n_neighbours / (np.pi * sigma0)) / h_over_r   # h/H = coeff sqrt(m) r^(slope/2 - 1)
+    r_g = np.geomspace(r_in, r_out, 4001)
+
+    def law(m_out):
+        r_b = (max_h_over_H / (coeff * np.sqrt(m_out))) ** (1.0 / (0.5 * slope - 1.0))
+        return MassLaw(m_out, r_b if r_b > r_in else 0.0, 2.0 - slope)
+
+    def count(m_out):
+        f = 2.0 * np.pi * r_g * sigma0 * r_g ** -slope / law(m_out).mass(r_g)
+        return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(r_g)))
+
+    # with r_b beyond r_out (h/H = max_h_over_H everywhere) the count no longer depends on m_out:
+    # the fewest particles that meet the cap
+    m_all = (max_h_over_H / coeff) ** 2 * r_out ** (2.0 - slope)   # m_out whose r_b is r_out
+    fewest = count(m_all)
+    if fewest > n:
+        raise ValueError(f"max_h_over_H: {n} particles cannot keep h/H <= {max_h_over_H:g} (that needs at least "
+                         f"{fewest:.0f}; {n} give h/H {max_h_over_H * np.sqrt(fewest / n):.3g} everywhere)")
+    lo, hi = min(np.log(m_all), np.log(disc_mass / n)) - 1.0, np.log(m_all)
+    while count(np.exp(lo)) < n:
+        lo -= 1.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if count(np.exp(mid)) > n else (lo, mid)
+    return law(np.exp(0.5 * (lo + hi)))
+
+
+def initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours, law=None):
     """The initial smoothing length of the power-law disc at radius r (`_assemble`): n_neighbours
-    particles of mass disc_mass / n inside 2h, h = sqrt(N_nb m / (pi Sigma(r))) / 2."""
+    particles of mass m(r) inside 2h, h = sqrt(N_nb m / (pi Sigma(r))) / 2, m = disc_mass / n or
+    the `MassLaw` law's."""
     sigma = power_law_sigma0(disc_mass, r_in, r_out, slope) * r ** -slope
-    return 0.5 * np.sqrt(n_neighbours * (disc_mass / n) / (np.pi * sigma))
+    m = disc_mass / n if law is None else law.mass(r)
+    return 0.5 * np.sqrt(n_neighbours * m / (np.pi * sigma))
 
 
-def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out=None):
+def buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out=None, law=None):
     """(r_lo, r_hi): the disc [r_in, r_out] with `buffer` initial smoothing lengths of the power
     law added beyond the inner edge and `buffer_out` (None: `buffer`) beyond the outer one (the
-    held annuli of `disc_particles`; the inner one at most to r_in / 2); 0: none at that edge."""
+    held annuli of `disc_particles`; the inner one at most to r_in / 2); 0: none at that edge.
+    law: the particles' `MassLaw` (None: equal masses)."""
     buffer_out = buffer if buffer_out is None else buffer_out
-    h_in, h_out = (initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours) for r in (r_in, r_out))
+    h_in, h_out = (initial_h(r, n, r_in, r_out, disc_mass, slope, n_neighbours, law) for r in (r_in, r_out))
     lo = max(r_in - buffer * h_in, 0.5 * r_in) if buffer > 0.0 else r_in
     hi = r_out + buffer_out * h_out if buffer_out > 0.0 else r_out
     return lo, hi
 
 
 def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
-                   pressure_corrected=False, n_neighbours=100, buffer=0.0, buffer_out=None):
+                   pressure_corrected=False, n_neighbours=100, buffer=0.0, buffer_out=None, law=None):
     """Equal-mass particles for Sigma = Sigma_0 r^-slope on [r_in, r_out] (docs/physics.md, initial
     conditions; reference slope 3/4), star at the origin, quasi-regular ring lattice (module
     docstring).  Exactly n particles (the ring construction rounds cumulatively), each of
-    mass disc_mass / n, so the total is disc_mass to round-off.
+    mass disc_mass / n, so the total is disc_mass to round-off. law: a `MassLaw` with r_b > 0
+    (`disc.max_h_over_H`): the lattice of the number density Sigma / m(r) instead, each particle
+    of mass m(r) at its ring's radius (the disc then holds disc_mass to the lattice's rounding,
+    ~1e-4).
 
     Velocities: v_r = 0, v_phi = sqrt(G m_star / r) or, with pressure_corrected=True,
     v_phi^2 = v_kep^2 (1 - (H/r)^2 (slope + 1)).
@@ -149,12 +217,26 @@ def disc_particles(n, r_in, r_out, disc_mass, slope, m_star, h_over_r, seed=0,
 
     m_each = disc_mass / n
     buffer_out = buffer if buffer_out is None else buffer_out
-    lo, hi = buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out)
-    n_all = int(n) if lo == r_in and hi == r_out else \
-        int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
-    r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
+    graded = law is not None and law.r_b > 0.0
+    lo, hi = buffer_extent(n, r_in, r_out, disc_mass, slope, n_neighbours, buffer, buffer_out, law if graded else None)
+    if graded:   # the lattice of the number density, masses from the law
+        def density(r):
+            return sig(r) / law.mass(r)
+
+        def count(a, b):
+            r_g = np.linspace(a, b, _N_GRID)
+            return _cumtrapz(2.0 * np.pi * r_g * density(r_g), r_g)[-1]
+
+        n_all = int(n) if lo == r_in and hi == r_out else int(round(n * count(lo, hi) / count(r_in, r_out)))
+        r_ring, n_ring, _ = _ring_lattice(density, lo, hi, n_all)
+    else:
+        n_all = int(n) if lo == r_in and hi == r_out else \
+            int(round(n * power_law_sigma0(disc_mass, r_in, r_out, slope) / power_law_sigma0(disc_mass, lo, hi, slope)))
+        r_ring, n_ring, _ = _ring_lattice(sig, lo, hi, n_all)
     r, phi = _place_rings(r_ring, n_ring, rng)
     v_phi = equilibrium_v_phi(r, m_star, h_over_r, -float(slope), pressure_corrected)
+    if graded:
+        m_each = law.mass(r)
     out = _assemble(r, phi, m_each, sig(r), v_phi, n_neighbours)
     if lo < r_in or hi > r_out:
         out["buffer"] = ((r < r_in).astype(np.uint8) + 2 * (r > r_out).astype(np.uint8)).astype(np.uint8)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import config as config_mod, units
-from .initial import buffer_extent, initial_h, power_law_sigma0
+from .initial import MassLaw, buffer_extent, mass_law, power_law_sigma0
 from .mfm.hydro import MfmParams
 from .physics.viscosity import ViscositySwitches, switches_from_config
 
@@ -67,7 +67,7 @@ class Edges:
     r_out: float
     window_in: float         # width [AU] of the disc's edge annulus that the held Sigma follows: the held
     window_out: float        # annulus's own width, `disc.buffer` initial smoothing lengths at the edge
-    particle_mass: float     # the held particles' mass and Sigma_0 r^-slope their Sigma at a scale of 1
+    law: MassLaw             # the held particles' mass law(b_r) and Sigma_0 r^-slope their Sigma at a scale of 1
     sigma0: float
     slope: float
 
@@ -81,19 +81,26 @@ class Edges:
         return (self.inner != "free" and not self.torque_in) or (self.outer != "free" and not self.torque_out)
 
 
+def law_from_config(c: dict) -> MassLaw:
+    """The disc particles' `initial.MassLaw` (disc.max_h_over_H; 0: equal masses)."""
+    d = c["disc"]
+    return mass_law(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], c["sph"]["n_neighbours"],
+                    c["eos"]["h_over_r"], d["max_h_over_H"])
+
+
 def edges_from_config(c: dict) -> Edges | None:
     """The `Edges` of a disc run with held annuli (disc.buffer > 0), else None."""
     d = c["disc"]
     if c["setup"] != "disc" or d["buffer"] <= 0.0 or (d["inner_edge"] == "free" and d["outer_edge"] == "free"):
         return None
     n, nnb = d["n_particles"], c["sph"]["n_neighbours"]
-    h_in, h_out = (initial_h(r, n, d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nnb) for r in (d["r_in"], d["r_out"]))
-    lo, hi = buffer_extent(n, d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nnb, d["buffer"])
+    law = law_from_config(c)
+    lo, hi = buffer_extent(n, d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], nnb, d["buffer"], law=law)
     return Edges(inner=d["inner_edge"], outer=d["outer_edge"],
                  torque_in=d["inner_edge"] in ("held", "follow"), torque_out=d["outer_edge"] in ("held", "follow"),
                  follow_in=d["inner_edge"] in ("follow", "outflow"), follow_out=d["outer_edge"] in ("follow", "outflow"),
                  r_in=d["r_in"], r_out=d["r_out"], window_in=d["r_in"] - lo, window_out=hi - d["r_out"],
-                 particle_mass=d["mass"] / n, sigma0=power_law_sigma0(d["mass"], d["r_in"], d["r_out"], d["sigma_slope"]),
+                 law=law, sigma0=power_law_sigma0(d["mass"], d["r_in"], d["r_out"], d["sigma_slope"]),
                  slope=d["sigma_slope"])
 
 
@@ -187,7 +194,7 @@ class RunParams:
             output = _output(c, r_in, r_out)   # profiles, maps: the disc's own range
             if d["buffer"] > 0.0:   # where particles leave at each edge (`removal_radius`, `physics/buffers.py`)
                 lo, hi = buffer_extent(d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
-                                       c["sph"]["n_neighbours"], *edge_buffers(d))
+                                       c["sph"]["n_neighbours"], *edge_buffers(d), law=law_from_config(c))
                 r_in, r_out = removal_radius(d["inner_edge"], r_in, lo), removal_radius(d["outer_edge"], r_out, hi)
         else:
             r0 = c["ring"]["r0"]

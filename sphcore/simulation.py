@@ -30,7 +30,7 @@ import numpy as np
 from . import checkpoint, config as config_mod, driver, failure, initial, integrators, io
 from .derivs import direct, evaluate
 from .failure import SimulationError  # noqa: F401  (part of the API: raised by every failing run)
-from .params import RunParams, edge_buffers
+from .params import RunParams, edge_buffers, law_from_config
 from .physics import buffers, damping, sinks
 from .recorder import Recorder
 from .state import Bodies, Counters, Gas, Ledger
@@ -86,7 +86,8 @@ class Simulation:
             gas = initial.disc_particles(d["n_particles"], d["r_in"], d["r_out"], d["mass"],
                                          d["sigma_slope"], par.m_star, par.h_over_r, seed=d["seed"],
                                          pressure_corrected=d["pressure_corrected"], n_neighbours=nnb,
-                                         buffer=edge_buffers(d)[0], buffer_out=edge_buffers(d)[1])
+                                         buffer=edge_buffers(d)[0], buffer_out=edge_buffers(d)[1],
+                                         law=law_from_config(c))
         else:
             rg = c["ring"]
             gas = initial.ring_particles(rg["n_particles"], rg["tau0"], rg["x_min"], rg["x_max"],
@@ -208,7 +209,7 @@ class Simulation:
     def remove_particles(self, vel=None):
         """Accretion and open boundaries (`physics.sinks`); vel: the gas velocities now, if not
         gas.vx, gas.vy. Stops the run when no particle is left."""
-        hooks = [lambda code: f(self, code) for f in self.hooks.on_removal]
+        hooks = [lambda code, f=f: f(self, code) for f in self.hooks.on_removal]
         sinks.remove_particles(self.params, self.gas, self.bodies, self.derivs, self.ledger, self.t, self.ws,
                                vel, hooks)
         failure.check_particles_left(self)

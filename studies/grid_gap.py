@@ -179,6 +179,7 @@ def _warm(neighbours, variant):
 def run(args):
     import numpy as np
     from sphcore.initial import initial_h
+    from sphcore.params import law_from_config
     from sphcore.io import project_version
     from sphcore.simulation import Simulation
     variant = json.loads(args.variant)
@@ -199,7 +200,7 @@ def run(args):
     unit = sim.params.output.time_unit
     d = cfg["disc"]
     h_over_H = initial_h(A_PLANET, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"],
-                         cfg["sph"]["n_neighbours"]) / (cfg["eos"]["h_over_r"] * A_PLANET)
+                         cfg["sph"]["n_neighbours"], law_from_config(cfg)) / (cfg["eos"]["h_over_r"] * A_PLANET)
     snaps = list(prev["snapshots"]) if prev else []
     done = {s["t_orbits"] for s in snaps}
     todo = [t for t in SNAPSHOTS if t <= args.orbits + 1e-9 and t not in done]

@@ -40,6 +40,9 @@ Every sample (every `--every` orbits) records:
            particles too, with their force rows from a diagnostic evaluation of a copy of the
            state (`held_force_rows`: a run does not evaluate them), so that the pull of the inner
            annulus on the disc's edge cancels in the sum as every other pair's does;
+           edge_torque: the torque of the disc on the inner / outer held annulus in units of the
+           viscous couple 3 pi nu0 Sigma_0 r^2 Omega of the initial power law at that edge (held
+           annuli pass about -1 / +1 of it with nu0; a zero-torque edge should pass 0);
   mass     disc mass between the disc's boundaries / initial, lost_in / lost_out (fractions: removed, or
            beyond a boundary in a held annulus); mass_integrated: all disc particles / initial;
   p_hydro  |sum m a_hydro| / sum m |a_hydro|, l_hydro = sum m r x a_hydro / sum m |r x a_hydro|;
@@ -170,6 +173,17 @@ def measure(sim, setup, h_over_r):
             prof_r.append(float(R))
             prof_t.append(-float(np.sum(torque[r < R])) / norm if norm > 0 else float("nan"))
             prof_rey.append((R / dR) * float(np.sum(m[band] * dvr[band] * dvp[band])) / norm if norm > 0 else float("nan"))
+    # the hydrodynamic torque of the disc on each held annulus (minus the torque the annulus exerts
+    # on the disc through the edge), in units of the viscous couple 3 pi nu0 Sigma_0 r^2 Omega of
+    # the initial power law at the edge
+    edge_torque = [float("nan"), float("nan")]
+    e = sim.params.edges
+    if e is not None:
+        for k, (code, r_e) in enumerate(((1, e.r_in), (2, e.r_out))):
+            held = g.buffer == code
+            if held.any():
+                couple = 3 * math.pi * NU0_CODE * e.sigma0 * r_e ** -e.slope * r_e * r_e * math.sqrt(m_star / r_e ** 3)
+                edge_torque[k] = float(np.sum(torque[held])) / couple
     ph = float(math.hypot(np.sum(m * ahx), np.sum(m * ahy)) / max(np.sum(m * np.hypot(ahx, ahy)), 1e-300))
     lh = float(np.sum(torque) / max(np.sum(np.abs(torque)), 1e-300))
     sel = (r > 5.0) & (r < 5.4)
@@ -178,7 +192,9 @@ def measure(sim, setup, h_over_r):
             "radii": radii, "nu_torque": nu_t, "nu_reyn": nu_r,
             "nu_eff": [a + c for a, c in zip(nu_t, nu_r)],
             "profile_r": prof_r, "profile_nu_torque": prof_t, "profile_nu_reyn": prof_rey,
-            "p_hydro": ph, "l_hydro": lh, "lz": float(np.sum(m * (x * g.vy - y * g.vx))),
+            "edge_torque": edge_torque,
+            "p_hydro": ph, "l_hydro": lh, "lz": float(np.sum(np.where(g.buffer == 0, m, 0.0) * (x * g.vy - y * g.vx)) if g.buffer is not None
+                        else np.sum(m * (x * g.vy - y * g.vx))),
             "hH": hH}
 
 

@@ -186,3 +186,48 @@ def test_initial_h_is_the_smoothing_length_the_density_sum_finds():
     near = (np.abs(r - 5.2) < 0.3) & (g.buffer == 0)
     h_expected = initial_h(5.2, n, 1.0, 10.0, 0.01, 0.75, nb)
     assert np.median(g.h[near]) == pytest.approx(h_expected, rel=0.03)
+
+
+def test_mass_law_caps_h_over_H():
+    """disc.max_h_over_H = 2: at 20,000 particles and 60 neighbours equal masses would have h/H
+    2.8 at 1 AU; with the law the initial h/H is 2 inside r_b (1.8 AU) and the equal-mass value
+    outside, the count is n and the mass is the disc's. The masses fall as r^1.25 inside r_b."""
+    from sphcore.initial import mass_law
+    n, nb = 20_000, 60
+    law = mass_law(n, 1.0, 10.0, 0.01, 0.75, nb, 0.05, 2.0)
+    r = np.geomspace(1.0, 10.0, 50)
+    h_over_H = initial_h(r, n, 1.0, 10.0, 0.01, 0.75, nb, law) / (0.05 * r)
+    assert h_over_H.max() == pytest.approx(2.0, rel=1e-9)
+    np.testing.assert_allclose(h_over_H[r <= law.r_b], 2.0, rtol=1e-9)
+    assert 1.0 < law.r_b < 10.0
+    d = disc_particles(n, **DISC, seed=1, n_neighbours=nb, law=law)
+    assert d["x"].size == n
+    # the lattice's rings carry the law's mass at their radius: 1e-4 of the disc (measured 3e-6)
+    assert d["m"].sum() == pytest.approx(0.01, rel=1e-4)
+    rr = np.hypot(d["x"], d["y"])
+    inner = rr < 0.9 * law.r_b
+    np.testing.assert_allclose(d["m"][inner], law.m_out * (rr[inner] / law.r_b) ** 1.25, rtol=1e-12)
+    assert np.all(d["m"][rr > law.r_b] == law.m_out)
+
+
+def test_graded_lattice_has_the_power_law_density():
+    """Unequal masses sum to the disc's Sigma: the density sum of the graded lattice (the law of
+    max_h_over_H = 2 at 8,000 particles) follows Sigma_0 r^-3/4 within 3 % (median over 0.5 AU
+    rings inside the disc; measured within 0.8 %), and its h/H at 1.5 AU is the cap within 5 %. A
+    cap that n particles cannot meet is refused, naming the field."""
+    from sphcore.config import ConfigError, validate
+    from sphcore.simulation import Simulation
+    with pytest.raises(ConfigError, match=r"disc\.max_h_over_H: 8000 particles cannot keep h/H <= 1"):
+        validate({"name": "graded", "disc": {"n_particles": 8000, "max_h_over_H": 1.0}, "planets": [],
+                  "output": {"t_ref_radius": 5.2}, "sph": {"n_neighbours": 60}})
+    cfg = validate({"name": "graded", "disc": {"n_particles": 8000, "max_h_over_H": 2.0},
+                    "planets": [], "output": {"t_ref_radius": 5.2}, "sph": {"n_neighbours": 60}})
+    g = Simulation.from_config(cfg, log=lambda m: None).gas
+    r = np.hypot(g.x, g.y)
+    own = g.buffer == 0
+    for lo in np.arange(1.5, 9.0, 0.5):
+        ring = own & (r >= lo) & (r < lo + 0.5)
+        ratio = g.sigma[ring] / power_law_sigma(r[ring], 0.01, 1.0, 10.0, 0.75)
+        assert np.median(ratio) == pytest.approx(1.0, abs=0.03), lo
+    near = own & (np.abs(r - 1.5) < 0.1)
+    assert np.median(g.h[near] / (0.05 * r[near])) == pytest.approx(2.0, rel=0.05)

@@ -113,7 +113,7 @@ def test_follow_takes_the_scale_of_the_edge_annulus():
     assert s_in == pytest.approx(kept, rel=1e-12) and abs(kept - 0.5) < 0.05
     assert s_out == pytest.approx(1.0, rel=1e-12)
     inner = g.buffer == buffers.INNER
-    np.testing.assert_allclose(g.m[inner], s_in * e.particle_mass, rtol=1e-14)
+    np.testing.assert_allclose(g.m[inner], s_in * e.law.mass(g.b_r[inner]), rtol=1e-14)
     np.testing.assert_allclose(g.b_sigma[inner], s_in * e.sigma0 * g.b_r[inner] ** -e.slope, rtol=1e-14)
 
 
@@ -189,7 +189,7 @@ def test_outflow_run_restarts_bitwise(outflow_run, tmp_path):
     ds = io.read_verified(path_a)
     # the annuli followed the disc: their masses are no longer the particle mass
     held = ds["gas_buffer"].values != 0
-    assert not np.allclose(ds["gas_m"].values[held], sim_a.params.edges.particle_mass, rtol=1e-6)
+    assert not np.allclose(ds["gas_m"].values[held], sim_a.params.edges.law.m_out, rtol=1e-6)
     assert "edge_reference_in" in ds.attrs
     for key, value in sim_a.gas.arrays():
         assert np.array_equal(value, getattr(sim_b.gas, key)), key
@@ -221,3 +221,23 @@ def test_bad_edge_settings_are_refused(change, field):
         user[key] = {**user[key], **value} if isinstance(value, dict) else value
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         validate(user)
+
+
+def test_an_accretion_zone_takes_no_held_particle():
+    """A fixed accreting planet whose accretion zone reaches into the outer held annulus takes the
+    disc's particles there and none of the annulus's, and every hook on removal is called."""
+    user = copy.deepcopy(DISC)
+    user["disc"].update(inner_edge="outflow", outer_edge="outflow")
+    user["planets"] = [{"mass": 5.0, "a": 5.9, "orbit": "fixed", "accretion": "fixed", "accretion_radius": 1.0}]
+    sim = Simulation.from_config(validate(user), **QUIET)
+    held = sim.gas.pid[sim.gas.buffer != 0].copy()
+    calls = []
+    sim.hooks.on_removal.append(lambda s, code: calls.append("a"))
+    sim.hooks.on_removal.append(lambda s, code: calls.append("b"))
+    b, g = sim.bodies, sim.gas
+    in_zone = np.hypot(g.x - b.x[1], g.y - b.y[1]) < sim.roche_radii()[1]
+    assert (in_zone & (g.buffer != 0)).any() and (in_zone & (g.buffer == 0)).any()
+    sim.remove_particles()
+    assert sim.bodies.accreted[1] > 0.0
+    assert np.array_equal(np.sort(sim.gas.pid[sim.gas.buffer != 0]), np.sort(held))
+    assert calls == ["a", "b"]

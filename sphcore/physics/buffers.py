@@ -27,6 +27,7 @@ from numba import njit, prange
 from ..analytic import equilibrium_v_phi
 
 INNER, OUTER = 1, 2   # gas.buffer of a held particle beyond the inner and the outer edge (0: the disc's own)
+SCALE_FLOOR = 1e-3    # least scale of a following annulus (an emptied edge window: Sigma 1e-3 Sigma_0, not 0)
 
 
 def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
@@ -127,9 +128,11 @@ def edge_masses(gas, bodies, edges):
 
 def follow(gas, bodies, edges, reference):
     """The held annuli of the follow and outflow edges at the scale s = M_w / M_w(0) of their disc
-    edge annulus (`edge_masses`; reference = (M_in(0), M_out(0))): mass s m_0 and Sigma
-    s Sigma_0 b_r^-slope (b_sigma, which `hold_sigma` writes into every evaluation). Returns
-    (s_in, s_out), NaN at an edge that does not follow."""
+    edge annulus (`edge_masses`; reference = (M_in(0), M_out(0))): mass s m_0(b_r) (the disc's
+    `initial.MassLaw`) and Sigma
+    s Sigma_0 b_r^-slope (b_sigma, which `hold_sigma` writes into every evaluation); s at least
+    SCALE_FLOOR (a window the disc has left: the annulus stays a particle distribution with a
+    finite Sigma and the same h). Returns (s_in, s_out), NaN at an edge that does not follow."""
     m_in, m_out = edge_masses(gas, bodies, edges)
     scales = []
     for code, on, mass, ref in ((INNER, edges.follow_in, m_in, reference[0]), (OUTER, edges.follow_out, m_out,
@@ -137,9 +140,9 @@ def follow(gas, bodies, edges, reference):
         if not on:
             scales.append(math.nan)
             continue
-        s = mass / ref if ref > 0.0 else 0.0
+        s = max(mass / ref if ref > 0.0 else 0.0, SCALE_FLOOR)
         rows = np.flatnonzero(gas.buffer == code)
-        gas.m[rows] = s * edges.particle_mass
+        gas.m[rows] = s * edges.law.mass(gas.b_r[rows])
         gas.b_sigma[rows] = s * edges.sigma0 * gas.b_r[rows] ** -edges.slope
         scales.append(s)
     return tuple(scales)

@@ -132,6 +132,8 @@ def apply(gas, bodies, m_star, damping, table, dt):
     now, in the bins of `target_table` (the waves are damped, the disc's mean flow, its viscous
     inflow included, passes); else the table given (the start's v_phi) and v_r = 0."""
     if damping.mean:
+        if gas.n_disc == 0:
+            return 0
         tab_r, tab_v, tab_vr = _mean_tables(gas, bodies, damping)
     else:
         (tab_r, tab_v), tab_vr = table, _NO_TABLE

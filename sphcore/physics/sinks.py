@@ -19,6 +19,8 @@ import numpy as np
 from ..analytic import eggleton_roche_radius
 from ..pointwise import boundary_codes, indices_of, mark_within
 
+HELD = 255   # removal code of a held particle while the accretion zones are marked (never removed)
+
 
 def roche_radii(params, bodies):
     """Eggleton Roche radius of each body (0 for the star), with the current separation."""
@@ -60,9 +62,11 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
     code = ws.array("removal_code", n, dtype=np.uint8)
     index = ws.array("removal_index", n, dtype=np.int64)
     removed = boundary_codes(gas.x, gas.y, bodies.x[0], bodies.y[0], params.r_in ** 2, params.r_out ** 2, code)
-    if gas.buffer is not None:   # the held annuli lie beyond the boundaries and stay (`buffers.py`)
-        code[gas.buffer != 0] = 0
-        removed = int(np.count_nonzero(code))
+    held = None
+    if gas.buffer is not None:   # the held annuli lie beyond the boundaries and stay (`buffers.py`):
+        held = gas.buffer != 0   # marked as taken while the accretion zones are marked, then kept
+        code[held] = HELD
+        removed = int(np.count_nonzero(code)) - int(np.count_nonzero(held))
     roche = roche_radii(params, bodies)
     zones = []
     for k, pl in enumerate(params.planets, start=1):
@@ -72,6 +76,8 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
         if mark_within(gas.x, gas.y, bodies.x[k], bodies.y[k], ra * ra, code, 2 + k):
             zones.append((k, pl))
     removed += len(zones)
+    if held is not None:
+        code[held] = 0
     if not removed:
         return 0
     for hook in on_removal:

@@ -25,6 +25,7 @@ import yaml  # noqa: E402
 from sphcore import analytic as an  # noqa: E402
 from sphcore import units  # noqa: E402
 from sphcore.initial import initial_h  # noqa: E402
+from sphcore.params import law_from_config  # noqa: E402
 
 g = vd.g
 FIELDS = ["quantity", "paper", "this_run", "run", "profile", "verdict", "band", "figure", "note"]
@@ -62,7 +63,8 @@ def h_over_H(cfg, r=5.2):
     """The initial smoothing length of a run's power-law disc at r [AU] over the scale height
     there (sphcore.initial.initial_h); cfg: the run's configuration (its `config` attribute)."""
     d = cfg["disc"]
-    h = initial_h(r, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], cfg["sph"]["n_neighbours"])
+    h = initial_h(r, d["n_particles"], d["r_in"], d["r_out"], d["mass"], d["sigma_slope"], cfg["sph"]["n_neighbours"],
+                  law_from_config(cfg))
     return h / (cfg["eos"]["h_over_r"] * r)
 
 
