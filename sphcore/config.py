@@ -126,6 +126,10 @@ DEFAULTS = {
                                                  "the pair's separation (central: angular momentum conserved pairwise)"),
         "riemann": (("hllc", "exact"), str, "Riemann solver at the faces: isothermal HLLC (vectorised) or the exact "
                                             "isothermal solver (Newton iteration in ln Sigma*)"),
+        "edge_faces": (("effective", "central"), str, "the faces between the disc and the held annulus of a zero-torque "
+                                                      "edge (disc.inner_edge zero_torque, outflow): projected on the "
+                                                      "pair's separation (central: their pressure exerts no torque "
+                                                      "across the edge either) or as mfm.faces"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {

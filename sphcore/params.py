@@ -221,7 +221,8 @@ class RunParams:
                    edge_in=edge_in, edge_out=edge_out, integrator=integ, output=output, damping=damping,
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",
                    mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"],
-                                 exact=c["mfm"]["riemann"] == "exact", central=c["mfm"]["faces"] == "central")
+                                 exact=c["mfm"]["riemann"] == "exact", central=c["mfm"]["faces"] == "central",
+                                 edge_central=c["mfm"]["edge_faces"] == "central")
                    if c["mfm"]["enabled"] else None,
                    indirect=c["gravity"]["indirect"], edges=edges_from_config(c))
 

@@ -74,10 +74,35 @@ def couple(sim, r):
 @pytest.mark.parametrize("edge", ["zero_torque", "outflow"])
 def test_zero_torque_edge_passes_no_viscous_stress(edge):
     """No viscous flux reaches a held particle of a zero-torque edge, from the disc or from its
-    own annulus: its viscous force is exactly 0, while the disc's own particles feel theirs."""
+    own annulus: its viscous force is 0 to the round-off of the pressure sums it is the
+    difference of (fastmath: the two compiled variants may round differently; measured 1e-10 of
+    the disc particles' viscous forces), while the disc's own particles feel theirs."""
     f_visc, own, _ = viscous_forces(edge)
-    assert np.abs(f_visc[:, ~own]).max() == 0.0
-    assert np.abs(f_visc[:, own]).max() > 0.0
+    scale = np.abs(f_visc[:, own]).max()
+    assert scale > 0.0
+    assert np.abs(f_visc[:, ~own]).max() < 1e-7 * scale
+
+
+@pytest.mark.parametrize("weight", [0.0, 1.0])
+def test_edge_faces_are_central_across_a_zero_torque_edge(weight):
+    """mfm.edge_faces central projects exactly the faces of the pairs with w_i w_j = 0: with every
+    weight 0 the forces are those of mfm.faces central without viscous flux, with every weight 1
+    those of the effective faces with it (to round-off: the compiled variants may contract the
+    arithmetic differently under fastmath; measured 8e-16 of the largest force)."""
+    sim = Simulation.from_config(disc("outflow"), **QUIET)
+    g, d = sim.gas, sim.derivs
+    from sphcore.mfm.hydro import MfmParams
+    from sphcore.mfm.passes import mfm_force, mfm_gradient
+    from sphcore.mfm.hydro import stress as mfm_stress
+    n = g.n
+    grads = mfm_gradient(g.x, g.y, g.vx, g.vy, g.sigma, g.h, d.nb.runs, 1.0)
+    tau = mfm_stress(grads[2], sim.params.nu, g.sigma, np.zeros((n, 3)))
+    args = (g.x, g.y, g.vx, g.vy, g.m, g.sigma, g.h, d.cs, grads[1], grads[2], grads[3], tau, d.nb.runs, 0.5)
+    w = np.full(n, weight)
+    got = mfm_force(*args, True, stress_w=w, edge_central=True)
+    want = mfm_force(*args, weight == 1.0, central=None if weight == 1.0 else True)
+    for a, b in zip(got[:3], want[:3]):
+        assert np.abs(a - b).max() <= 1e-13 * np.abs(b).max()
 
 
 def test_held_edge_passes_the_disc_couple():

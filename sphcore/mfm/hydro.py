@@ -15,6 +15,7 @@ class MfmParams:
     pair_overshoot: float    # overshoot of the pairwise limiter (`passes.pair_limit`)
     exact: bool = False      # the exact isothermal Riemann solver (else HLLC)
     central: bool = False    # faces projected on the pair separation (mfm.faces: central)
+    edge_central: bool = False  # faces across a zero-torque edge projected too (mfm.edge_faces: central)
 
 
 @njit(parallel=True, cache=True)
@@ -61,5 +62,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
                             mp.pair_overshoot, want_shear, every_row(force_rows, n, ws),
                             out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
                             wendland=wendland, exact=True if mp.exact else None,
-                            central=True if mp.central else None, stress_w=stress_w if want_shear else None)
+                            central=True if mp.central else None,
+                            stress_w=stress_w if want_shear or mp.edge_central else None,
+                            edge_central=True if mp.edge_central and stress_w is not None else None)
     return div, n_nb, tau, grad[2:], vsig

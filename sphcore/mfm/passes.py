@@ -198,7 +198,8 @@ def pair_limit(q_face, qi, qj, overshoot):
 
 
 def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot,
-              want_shear, active=None, out=None, wendland=None, exact=None, central=None, stress_w=None):
+              want_shear, active=None, out=None, wendland=None, exact=None, central=None, stress_w=None,
+              edge_central=None):
     """Hydrodynamic acceleration of the MFM faces and the signal velocity.
 
     For every pair with W_ij > 0 (module docstring for A_ij): the face at the midpoint
@@ -233,17 +234,20 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
 
     stress_w (None: all 1): a weight per particle, 1 or 0; the viscous flux of pair ij is
     multiplied by w_i w_j, so a particle of weight 0 exchanges no viscous stress (the held annuli
-    of a zero-torque edge, `physics.buffers.stress_weights`); the pressure flux is unchanged."""
+    of a zero-torque edge, `physics.buffers.stress_weights`). edge_central=True (compile-time,
+    with stress_w): the face of a pair with w_i w_j = 0 is also projected on the separation, as
+    with central=True, so that its pressure flux exerts no torque either:
+        A_ij -> w_i w_j A_ij + (1 - w_i w_j) (A_ij . e_ij) e_ij."""
     n = x.size
     if out is None:
         out = (np.zeros(n), np.zeros(n), np.zeros(n), np.empty((N_GRAD + 3, n)))
     return _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear,
-                      every_row(active, n), out, wendland, exact, central, stress_w)
+                      every_row(active, n), out, wendland, exact, central, stress_w, edge_central)
 
 
 @njit(parallel=True, fastmath=FM, cache=True)
 def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear, active, out,
-               wendland, exact, central, stress_w):
+               wendland, exact, central, stress_w, edge_central):
     """The compiled work of `mfm_force`, every argument given (`leafpass.every_row`); the rows
     not evaluated get vsig 0."""
     n = x.size
@@ -300,6 +304,13 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
                     proj = (a_x * dx + a_y * dy) / max(r2, 1e-300)
                     a_x = proj * dx
                     a_y = proj * dy
+                wij = 1.0
+                if stress_w is not None:
+                    wij = stress_w[i] * stress_w[j]
+                    if edge_central is not None:   # a face across a zero-torque edge: central
+                        proj = (1.0 - wij) * (a_x * dx + a_y * dy) / max(r2, 1e-300)
+                        a_x = wij * a_x + proj * dx
+                        a_y = wij * a_y + proj * dy
                 a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
                 nx = a_x / a_n
                 ny = a_y / a_n
@@ -332,7 +343,6 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
                     t1 = 0.5 * (ti1 + txy[j])
                     t2 = 0.5 * (ti2 + ty[j])
                     if stress_w is not None:   # no viscous flux to or from a particle of weight 0
-                        wij = stress_w[i] * stress_w[j]
                         t0 *= wij
                         t1 *= wij
                         t2 *= wij
