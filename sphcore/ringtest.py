@@ -4,8 +4,13 @@ Shared by the tests, the benchmarks and the figures, so a number quoted anywhere
 one way. Times in seconds, radii in R0, Sigma in M/R0^2 where stated; code units otherwise.
 
 Effective shear viscosity of a term, two ways:
-  - from the spreading: fit tau(t) of the analytic Lynden-Bell & Pringle profile to the
-    simulated SPH profile; nu_eff = (tau_fit(t) - tau_fit(0)) R0^2 / (12 t);
+  - from the spreading (`effective_nu_fit`): the one nu with which the 1D solution of the same
+    ring (its initial profile and open boundaries, `viscous1d`) matches the particle ring's
+    mass-binned profiles at every time after t = 0 (`ringfit.fit_profiles`), with its
+    uncertainty. The earlier measure, `effective_nu_from_spreading`, is the change of the
+    L1-fitted Lynden-Bell & Pringle tau (`fit_tau`) of the mean particle Sigma between the first
+    and the last profile: the L1 cost is flat in tau and the kernel-smoothed profile keeps a
+    higher peak, 0.84 nu0 for the figures ring where the fit gives 0.96 (studies/ring_fit.py);
   - from the torque: the z torque that the term exerts on all gas inside R0, divided by the
     torque of the physical shear term with nu0 on the same particles (the viscous angular
     momentum flux through R0 is proportional to nu), nu_eff / nu0 at one instant.
@@ -35,11 +40,12 @@ NU0_CGS = 1.0e15
 
 def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, t_end_s: float = 6e5,
                 density: str = "summation", scheme: str = "paper", viscosity: dict | None = None,
-                mfm: dict | None = None, sph: dict | None = None, **ring_overrides) -> dict:
+                mfm: dict | None = None, sph: dict | None = None, eos: dict | None = None, **ring_overrides) -> dict:
     """Validated parameters of one ring variant (profiles every t_end/2, 30 bins over 0.5-2 R0).
     scheme: the method preset under the variant's viscosity terms (the appendix figures: paper);
     viscosity: further changes of the viscosity section; mfm: of the mfm section; sph: of the sph
-    section beyond n_neighbours and density (e.g. the kernel)."""
+    section beyond n_neighbours and density (e.g. the kernel); eos: of the eos section (h_over_r:
+    the ring's pressure, which slows its spreading, `ringfit.pressure_nu`)."""
     ring = {"n_particles": n_particles, "x_min": 0.5, "x_max": 1.5}
     ring.update(ring_overrides)
     cfg = {
@@ -51,6 +57,8 @@ def ring_config(variant: str, n_particles: int = 10000, n_neighbours: int = 50, 
     }
     if mfm:
         cfg["mfm"] = dict(mfm)
+    if eos:
+        cfg["eos"] = dict(eos)
     cfg = validate(cfg)
     r0 = cfg["ring"]["r0"]
     cfg["output"]["profile_r_min"], cfg["output"]["profile_r_max"] = 0.5 * r0, 2.0 * r0
@@ -107,7 +115,9 @@ def torque_ratios(sim) -> dict:
 
 
 def run_ring(variant: str, n_particles: int = 10000, t_end_s: float = 6e5, sample_torque=False, **kw):
-    """Run one variant to t_end_s; returns a dict with times [s], profiles, taus, L1 errors."""
+    """Run one variant to t_end_s; returns a dict with times [s], profiles (sigma: the mean particle
+    Sigma per annulus, sigma_mass: the mass in each annulus over its area; code units), the bin
+    edges r_edges [AU], the fitted taus and the L1 errors of sigma."""
     from .simulation import Simulation
 
     cfg = ring_config(variant, n_particles=n_particles, t_end_s=t_end_s, **kw)
@@ -122,8 +132,9 @@ def run_ring(variant: str, n_particles: int = 10000, t_end_s: float = 6e5, sampl
     edges = sim.params.output.r_edges
     rc = 0.5 * (edges[1:] + edges[:-1])
     nu_cgs = cfg["viscosity"]["nu"]
-    out = {"cfg": cfg, "r": rc, "time_s": [], "sigma": [], "tau_analytic": [], "tau_fit": [], "l1": [],
-           "steps": sim.step_count, "torques": torques}
+    out = {"cfg": cfg, "r": rc, "r_edges": np.array(edges), "time_s": [], "sigma": [], "tau_analytic": [],
+           "tau_fit": [], "l1": [], "steps": sim.step_count, "torques": torques,
+           "sigma_mass": np.array(sim.recorder.profiles["sigma"])}
     for t, sig in zip(sim.recorder.profiles["time"], sim.recorder.profiles["sigma_sph"]):
         tau_a = analytic_tau(cfg, t, nu_cgs)
         out["time_s"].append(units.code_to_seconds(t))
@@ -134,8 +145,17 @@ def run_ring(variant: str, n_particles: int = 10000, t_end_s: float = 6e5, sampl
     return out
 
 
+def effective_nu_fit(result: dict, **kw):
+    """nu_eff / nu0 of a `run_ring` result with its uncertainty: the 1D fit to all its mass-binned
+    profiles after t = 0 (`ringfit.fit_run`; a `ringfit.NuFit`, .nu and .err)."""
+    from . import ringfit
+    return ringfit.fit_run(result, **kw)
+
+
 def effective_nu_from_spreading(result: dict) -> float:
-    """nu_eff / nu0 from the fitted spreading between the first and the last profile."""
+    """The earlier measure: nu_eff / nu0 from the L1-fitted tau (`fit_tau`) of the mean particle
+    Sigma between the first and the last profile (flat in tau and read off the kernel-smoothed
+    profile: the module docstring; `effective_nu_fit` is the measure the summary reports)."""
     cfg = result["cfg"]
     dt = (result["time_s"][-1] - result["time_s"][0])
     tau_nu0 = analytic_tau(cfg, units.seconds_to_code(dt)) - cfg["ring"]["tau0"]

@@ -26,7 +26,7 @@ def main(n=10000):
             continue
         l1 = ", ".join(f"{v:.3f}" for v in res["l1"])
         print(f"{density:>10}: L1 = [{l1}] at t = {[round(t) for t in res['time_s']]} s; "
-              f"spreading / analytic = {ringtest.effective_nu_from_spreading(res):.3f}; "
+              f"nu_eff / nu0 (1D fit) = {ringtest.effective_nu_fit(res)}; "
               f"{res['steps']} steps, {time.perf_counter() - t0:.0f} s")
 
 

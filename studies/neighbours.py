@@ -19,7 +19,8 @@ then the table (and the plot with --plot FILE):
     python studies/neighbours.py --summary --settings m4:30,m4:45,m4:60,wendland_c4:30,... [--plot FILE]
 
 The ring is the appendix ring with the physical nu only (no bulk term, no XSPH) under the default
-scheme, to 6e5 s: nu_eff / nu0 from its spreading and L1 against the analytic profile at the end
+scheme, to 6e5 s: nu_eff / nu0 from the 1D fit to its profiles (sphcore.ringfit) and L1 against the
+analytic profile at the end
 (sphcore.ringtest). Its rows go to results/studies/neighbours_ring.jsonl. The planet-free disc
 has no held annuli (so that the torque part of nu_eff closes); its columns are rms v_r/c_s at
 10 orbits (the largest of the bands), alpha_R and nu_eff / nu0 averaged over orbits 5-10.
@@ -53,7 +54,8 @@ def ring(n, which):
     for kernel, nb in which:
         c0, w0 = time.process_time(), time.perf_counter()
         res = ringtest.run_ring("nu", n_particles=n, n_neighbours=nb, scheme="quiet", sph={"kernel": kernel})
-        row = {"kernel": kernel, "neighbours": nb, "n": n, "nu_eff": ringtest.effective_nu_from_spreading(res),
+        fit = ringtest.effective_nu_fit(res)         # the 1D fit (sphcore.ringfit) and its uncertainty
+        row = {"kernel": kernel, "neighbours": nb, "n": n, "nu_eff": fit.nu, "nu_eff_err": fit.err,
                "l1_end": res["l1"][-1], "steps": res["steps"], "cpu_s": time.process_time() - c0,
                "wall_s": time.perf_counter() - w0}
         with open(RING, "a") as fh:

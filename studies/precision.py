@@ -18,7 +18,8 @@ The problems are those of studies/neighbours.py: the reference gap against the g
 (L1 and f_min at 20 orbits), the planet-free disc without held annuli (rms v_r/c_s at 10
 orbits, its mean over the samples of orbits 5-10, which scatter by 0.005-0.01 about it, and
 alpha_R over orbits 5-10), and the viscous ring with nu only under the default scheme
-(nu_eff / nu0 from its spreading and L1 against the analytic profile at 6e5 s, 60 neighbours).
+(nu_eff / nu0 from the 1D fit to its profiles, sphcore.ringfit, and L1 against the analytic profile
+at 6e5 s, 60 neighbours).
 Ring rows go to results/studies/precision_ring.jsonl. The summary gives, for every number,
 the two seeds of each precision, the float64 seeds' spread, and the float32 mean's distance from
 the float64 mean in units of that spread (<= 1: within it).
@@ -45,7 +46,8 @@ def ring(n):
             c0 = time.process_time()
             res = ringtest.run_ring("nu", n_particles=n, n_neighbours=60, scheme="quiet",
                                     sph={"pair_precision": prec}, seed=seed)
-            row = {"precision": prec, "seed": seed, "n": n, "nu_eff": ringtest.effective_nu_from_spreading(res),
+            fit = ringtest.effective_nu_fit(res)     # the 1D fit (sphcore.ringfit) and its uncertainty
+            row = {"precision": prec, "seed": seed, "n": n, "nu_eff": fit.nu, "nu_eff_err": fit.err,
                    "l1_end": res["l1"][-1], "steps": res["steps"], "cpu_s": time.process_time() - c0}
             with open(RING, "a") as fh:
                 fh.write(json.dumps(row) + "\n")

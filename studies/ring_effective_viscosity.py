@@ -6,8 +6,9 @@ Command: python studies/ring_effective_viscosity.py
 
     python studies/ring_effective_viscosity.py [N ...]     (default 10000 20000 40000)
 
-For each N: nu_eff / nu0 from the fitted spreading of the bulk-only, the inviscid and the
-Monaghan-Gingold (beta = 1) rings over 6e5 s, and the torque ratio through R0 (sphcore.ringtest).
+For each N: nu_eff / nu0 with its uncertainty from the 1D fit to the profiles (sphcore.ringtest.
+effective_nu_fit, sphcore.ringfit) of the bulk-only, the inviscid and the Monaghan-Gingold
+(beta = 1) rings over 6e5 s, and the torque ratio through R0 (sphcore.ringtest).
 Writes results/studies/ring_effective_viscosity.csv.
 """
 import csv
@@ -28,8 +29,8 @@ def main(sizes):
             res = ringtest.run_ring(variant, n_particles=n, sample_torque=True)
             key = "bulk" if variant in ("bulk", "none") else "mg_beta1"
             torque = float(np.median([t[key] for t in res["torques"]]))
-            row = {"n": n, "variant": variant,
-                   "nu_eff_spreading": ringtest.effective_nu_from_spreading(res),
+            fit = ringtest.effective_nu_fit(res)
+            row = {"n": n, "variant": variant, "nu_eff_spreading": fit.nu, "nu_eff_err": fit.err,
                    "torque_ratio_" + key: torque, "l1_end": res["l1"][-1],
                    "wall_s": time.perf_counter() - t0}
             print(row, flush=True)

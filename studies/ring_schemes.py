@@ -11,8 +11,9 @@ Command: python studies/ring_schemes.py 10000 20000 40000
 
 For each N and scheme (paper, quiet): the ring with physical nu only, with nu + bulk + XSPH, and
 with nu = 0 and no paper term (so quiet leaves only its reconstructed-jump viscosity), each to
-6e5 s; nu_eff / nu0 from the fitted spreading (sphcore.ringtest.effective_nu_from_spreading) and
-the L1 error against the analytic nu0 profile at 0, 3e5 and 6e5 s. Writes
+6e5 s; nu_eff / nu0 with its uncertainty from the 1D fit to the profiles after t = 0
+(sphcore.ringtest.effective_nu_fit, sphcore.ringfit) and the L1 error against the analytic nu0
+profile at 0, 3e5 and 6e5 s. Writes
 results/studies/ring_schemes.csv and prints a Markdown table. One process, one numba thread.
 """
 import csv
@@ -27,17 +28,19 @@ CASES = [("nu", "paper"), ("nu", "quiet"), ("nu_bulk_xsph", "paper"), ("nu_bulk_
 
 def main(sizes, cases=CASES):
     rows = []
-    print("| N | variant | scheme | nu_eff / nu0 | L1 at 0 / 3e5 / 6e5 s | wall [s] |\n|---|---|---|---|---|---|")
+    print("| N | variant | scheme | nu_eff / nu0 (1D fit) | L1 at 0 / 3e5 / 6e5 s | wall [s] |\n|---|---|---|---|---|---|")
     for n in sizes:
         for variant, scheme in cases:
             t0 = time.perf_counter()
             base, _, faces = scheme.partition("-")   # mfm-central: the scheme mfm, its faces central
             res = ringtest.run_ring(variant, n_particles=n, scheme=base, mfm={"faces": faces} if faces else None)
-            row = {"n": n, "variant": variant, "scheme": scheme, "nu_eff": ringtest.effective_nu_from_spreading(res),
+            fit = ringtest.effective_nu_fit(res)
+            row = {"n": n, "variant": variant, "scheme": scheme, "nu_eff": fit.nu, "nu_eff_err": fit.err,
                    "l1_0": res["l1"][0], "l1_mid": res["l1"][1], "l1_end": res["l1"][-1],
                    "wall_s": time.perf_counter() - t0}
             rows.append(row)
-            print(f"| {n} | {variant} | {scheme} | {row['nu_eff']:.3f} | {row['l1_0']:.3f} / {row['l1_mid']:.3f} / "
+            print(f"| {n} | {variant} | {scheme} | {row['nu_eff']:.3f} ± {row['nu_eff_err']:.3f} | {row['l1_0']:.3f} / "
+                  f"{row['l1_mid']:.3f} / "
                   f"{row['l1_end']:.3f} | {row['wall_s']:.0f} |", flush=True)
     os.makedirs("results/studies", exist_ok=True)
     with open("results/studies/ring_schemes.csv", "w", newline="") as fh:

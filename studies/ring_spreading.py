@@ -11,9 +11,13 @@ For each particle number N and neighbour number NB: the ring of the workflow's r
 0.04 AU, nu0 = 1e15 cm^2/s, tau0 = 0.02, particles over 0.3-1.8 R0, the paper's scheme, the
 viscous stress only) to 6e5 s, with a profile every 1e5 s (30 bins over 0.5-2 R0, the particles'
 mean SPH Sigma per annulus). It prints
-- the tau of the closest Lynden-Bell & Pringle profile at each time (sphcore.ringtest.fit_tau)
-  beside the analytic tau, and nu_eff/nu0 from it two ways: from the first and the last profile
-  (the summary's measure) and from a least-squares line through all seven;
+- nu_eff/nu0 with its uncertainty from the 1D fit to the mass-binned profiles after t = 0 (the
+  summary's measure, sphcore.ringfit), the mean nu over [0, t] fitted to each profile alone, and
+  what the fit gives for this ring with its pressure and exactly nu0 (sphcore.ringfit.pressure_nu);
+- the earlier measure beside it: the tau of the closest Lynden-Bell & Pringle profile to the mean
+  particle Sigma at each time (sphcore.ringtest.fit_tau) beside the analytic tau, and nu_eff/nu0
+  from it two ways: from the first and the last profile and from a least-squares line through all
+  seven;
 - at 0, 2, 4 and 6 x 1e5 s, through R = 0.9, 1.0 and 1.1 R0: the torque of the viscous term on
   the gas inside R (the SPH force, sphcore.sph.reference) over the analytic torque of a
   Keplerian ring, -3 pi nu Sigma R^2 Omega, and over 2 pi nu Sigma R^3 dOmega/dR with the shear
@@ -27,7 +31,7 @@ import sys
 
 import numpy as np
 
-from sphcore import ringtest, units
+from sphcore import ringfit, ringtest, units
 from sphcore.config import validate
 from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
 from sphcore.simulation import Simulation
@@ -93,8 +97,13 @@ def run(n, nb):
     exact = np.array([ringtest.analytic_tau(cfg, tc) for tc in t])
     two_point = (fit[-1] - fit[0]) / (exact[-1] - exact[0])
     least_squares = np.polyfit(t, fit, 1)[0] / np.polyfit(t, exact, 1)[0]
+    nu_fit = ringfit.fit_profiles(cfg, t, edges, sim.recorder.profiles["sigma"])
+    print(f"  nu_eff/nu0, 1D fit: {nu_fit} (curvature {nu_fit.err_curv:.3f}, bootstrap {nu_fit.err_boot:.3f}); per "
+          "profile " + ", ".join(f"{v:.3f}" for v in nu_fit.nu_per_time) + "; a ring with exactly nu0 and this "
+          f"pressure: {ringfit.pressure_nu(cfg, t, edges):.3f}", flush=True)
     print("  tau fitted / analytic: " + ", ".join(f"{a:.4f}/{b:.4f}" for a, b in zip(fit, exact)))
-    print(f"  nu_eff/nu0: {two_point:.3f} (first and last profile), {least_squares:.3f} (least squares, all profiles)",
+    print(f"  nu_eff/nu0 from tau: {two_point:.3f} (first and last profile), {least_squares:.3f} (least squares, "
+          "all profiles)",
           flush=True)
 
 

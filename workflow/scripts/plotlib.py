@@ -156,6 +156,26 @@ def smooth_rate(t, rate, n_bins=40):
     return 0.5 * (edges[1:] + edges[:-1]), m / width
 
 
+def ring_profiles(ds):
+    """(parameters, profile times [code], bin edges [AU], mass-binned Sigma [code]) of a collected ring run:
+    the input of sphcore.ringfit.fit_profiles."""
+    from sphcore import units
+
+    bounds = ds["r_bounds"].values
+    edges = np.concatenate([bounds[:, 0], bounds[-1:, 1]])
+    times = units.seconds_to_code(ds["time_profile_s"].values.astype(np.float64))
+    return config_of(ds), times, edges, ds["sigma"].values / units.SIGMA_CGS
+
+
+def ring_nu_fit(ds, nu0_cgs=1.0e15):
+    """The ring's nu_eff / nu0 with its uncertainty (sphcore.ringfit.fit_profiles: the 1D solution of the same
+    ring fitted to the mass-binned profiles after t = 0)."""
+    from sphcore import ringfit
+
+    cfg, times, edges, sigma = ring_profiles(ds)
+    return ringfit.fit_profiles(cfg, times, edges, sigma, nu0_cgs=nu0_cgs)
+
+
 def ring_figure(sm, analytic="all"):
     """Figs. A.1-A.3, A.5: ring Sigma(R) [M/R0^2] at the requested times [s], analytic dotted."""
     from sphcore import analytic as an
@@ -185,7 +205,8 @@ def ring_figure(sm, analytic="all"):
     ax.set_ylabel(r"Surface density [$M/R_0^2$]")
     ax.legend(fontsize=7)
     vis = config_of(ds)["viscosity"]
+    fit = ring_nu_fit(ds)
     ax.set_title(f"viscous ring: nu = {vis['nu']:.2g} cm$^2$/s, bulk {vis['bulk']}, XSPH {vis['xsph']}, "
-                 f"MG {vis['mg']}", fontsize=8)
+                 f"MG {vis['mg']}; fitted nu_eff = {fit.nu:.3f} +- {fit.err:.3f} nu0", fontsize=8)
     fig.tight_layout()
     save(fig, sm, ds)

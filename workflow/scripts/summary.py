@@ -124,18 +124,25 @@ def sigma0_note(dss):
 
 
 
-def nu_eff(ds, nu0):
-    """Effective kinematic viscosity (in nu0) from the ring's fitted spreading between the first
-    and the last profile (sphcore.ringtest.fit_tau: the tau of the closest analytic profile)."""
-    from sphcore import ringtest
+def nu_fit(ds, nu0):
+    """The ring's effective kinematic viscosity (in nu0) with its uncertainty: the one nu with which
+    the 1D solution of the same ring (its initial profile and open boundaries) matches the run's
+    mass-binned profiles at every time after t = 0 (sphcore.ringfit.fit_profiles: NuFit)."""
+    return plotlib.ring_nu_fit(ds, nu0)
 
-    cfg = {"ring": {"r0": ds.attrs["ring_r0_AU"], "mass": ds.attrs["ring_mass_Msun"],
-                    "tau0": ds.attrs["ring_tau0"]}}
-    sig = plotlib.profile(ds).values / units.SIGMA_CGS
-    r = ds["r"].values
-    taus = [ringtest.fit_tau(cfg, r, sig[i]) for i in (0, -1)]
-    dt = units.seconds_to_code(float(ds["time_profile_s"][-1]) - float(ds["time_profile_s"][0]))
-    return (taus[1] - taus[0]) / float(an.ring_tau(dt, units.nu_cgs_to_code(nu0), cfg["ring"]["r0"]))
+
+def nu_eff(ds, nu0):
+    """nu_eff / nu0 of `nu_fit`."""
+    return nu_fit(ds, nu0).nu
+
+
+def pressure_nu(ds, nu0):
+    """What `nu_fit` gives for the run's ring with its pressure and exactly nu0 (sphcore.ringfit.pressure_nu);
+    NaN if the ring has no pressure-supported solution, or is not viscous."""
+    from sphcore import ringfit
+
+    cfg, times, edges, _ = plotlib.ring_profiles(ds)
+    return ringfit.pressure_nu(cfg, times, edges, nu0_cgs=nu0)
 
 
 # ------------------------------------------------------------------ the sections (one per group of runs)
@@ -323,14 +330,28 @@ def two_planets(out, D, P):
 
 
 def rings(out, D, P):
-    eff = {run: nu_eff(D[run], P.nu0) for run in P.ring_runs}
-    ring_note = "fitted spreading between the first and the last profile (sphcore.ringtest.fit_tau), in nu0"
+    fits = {run: nu_fit(D[run], P.nu0) for run in P.ring_runs}
+    eff = {run: f.nu for run, f in fits.items()}
+    err = {run: f.err for run, f in fits.items()}
+
+    def pm(run):
+        return f"{run} {g(eff[run])} +- {g(err[run], 2)}" if run in fits else ""
+
+    ring_note = ("the one nu with which the 1D solution of the same ring (viscous1d: its initial profile and open "
+                 "boundaries) matches the mass-binned profiles at every time after t = 0 (sphcore.ringfit), in nu0, "
+                 "+- its stated uncertainty")
+    nu_note = ring_note
+    if "ring_nu" in D:
+        expect = pressure_nu(D["ring_nu"], P.nu0)
+        nu_note += (f"; {pm('ring_nu')}, {pm('ring_nu_bulk_xsph')}; a ring with exactly nu0 and the run's pressure "
+                    f"gives {g(expect)} by this fit (sphcore.ringfit.pressure_nu: the pressure slows a ring this narrow)")
     out.band("ring_nu", vd.ring_nu(eff.get("ring_nu"), eff.get("ring_nu_bulk_xsph")),
-             "ring_nu,ring_nu_bulk_xsph", ring_note)
-    out.band("ring_bulk", vd.ring_bulk(eff.get("ring_bulk")), "ring_bulk", ring_note)
+             "ring_nu,ring_nu_bulk_xsph", nu_note)
+    out.band("ring_bulk", vd.ring_bulk(eff.get("ring_bulk")), "ring_bulk",
+             ring_note + (f"; {pm('ring_bulk')}" if "ring_bulk" in fits else ""))
     if "ring_mg" in eff:
         out.row("ring: effective shear of Monaghan-Gingold beta = 1 (nu = 0) [nu0]", "~1", g(eff["ring_mg"]), "ring_mg",
-                ring_note)
+                ring_note + f"; {pm('ring_mg')}")
 
 
 # (function, the runs it reads, the bands it gives, in the order it gives them): a section whose runs are not all collected
