@@ -53,15 +53,19 @@ runs:
 
   # Figs. A.1, A.2, A.3, A.5: the viscous ring (Lynden-Bell & Pringle), nu = nu0, R0 = 0.04 AU
   # (tau = 0.02 -> 0.04 between t = 0 and 6e5 s); profiles out to 2.2 R0 (the figures' range).
+  # A cold ring, H/r = 0.0125: the analytic solution has no pressure, and at the disc's H/r = 0.05
+  # the ring (about 2H wide) is slowed by its own pressure support, so that a ring with exactly
+  # nu0 reads 0.894 nu0 by the fit (0.991 at 0.0125; sphcore/ringfit.py `pressure_nu`,
+  # docs/results.md "The viscous ring").
   ring_nu:              # A.1: physical viscosity only
     group: ring
-    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: false, xsph: false, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], eos: {h_over_r: 0.0125}, ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: false, xsph: false, mg: false}}
   ring_nu_bulk_xsph:    # A.2: physical viscosity + bulk viscosity (f = 0.5) + XSPH (x = 0.5)
     group: ring
-    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: true, xsph: true, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], eos: {h_over_r: 0.0125}, ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 1.0e+15, bulk: true, xsph: true, mg: false}}
   ring_bulk:            # A.3: bulk viscosity only (nu = 0, no XSPH)
     group: ring
-    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: true, xsph: false, mg: false}}
+    set: {scheme: paper, setup: ring, planets: [], eos: {h_over_r: 0.0125}, ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: true, xsph: false, mg: false}}
   ring_mg:              # A.5: Monaghan-Gingold beta = 1 only (nu = 0, no bulk, no XSPH)
     group: ring
-    set: {scheme: paper, setup: ring, planets: [], ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: false, xsph: false, mg: true, mg_alpha: 0.0, mg_beta: 1.0}}
+    set: {scheme: paper, setup: ring, planets: [], eos: {h_over_r: 0.0125}, ring: {r0: 0.04}, output: {time_unit: s, profile_r_min: 0.02, profile_r_max: 0.08}, viscosity: {nu: 0.0, bulk: false, xsph: false, mg: true, mg_alpha: 0.0, mg_beta: 1.0}}
