@@ -43,11 +43,12 @@ _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(8)
 
 @dataclass(frozen=True)
 class Problem:
-    """The 1D disc: domain [r_in, r_out] [AU], nu [code], the initial Sigma(r) [code] nonzero on
-    sigma0_range = (r_lo, r_hi) only, and the edge types (EDGES)."""
+    """The 1D disc: domain [r_in, r_out] [AU], nu [code] (a constant, or a callable nu(r) >= 0 of
+    the radius: the equation is then the same with nu inside the derivative, g = nu(r) Sigma r^1/2),
+    the initial Sigma(r) [code] nonzero on sigma0_range = (r_lo, r_hi) only, and the edge types (EDGES)."""
     r_in: float
     r_out: float
-    nu: float
+    nu: float | Callable
     sigma0: Callable
     sigma0_range: tuple
     inner: str = "zero_torque"
@@ -58,7 +59,7 @@ class Problem:
             raise ValueError(f"r_in: must be > 0, got {self.r_in!r}")
         if not self.r_in < self.r_out < np.inf:
             raise ValueError(f"r_in: must be < r_out (finite), got r_in = {self.r_in!r}, r_out = {self.r_out!r}")
-        if not self.nu >= 0.0:
+        if not callable(self.nu) and not self.nu >= 0.0:
             raise ValueError(f"nu: must be >= 0, got {self.nu!r}")
         for name in ("inner", "outer"):
             if getattr(self, name) not in EDGES:
@@ -158,7 +159,12 @@ def solve(problem: Problem, times, n_cells=800, n_steps=None) -> Solution:
     if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 1):
         raise ValueError(f"n_steps: must be an integer >= 1, got {n_steps!r}")
     area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    a, b = face_coefficients(edges, r, problem.nu, problem.inner, problem.outer)
+    nu = problem.nu
+    if callable(nu):   # nu(r) at the cell centres, where g = nu Sigma r^1/2 is taken
+        nu = np.asarray(nu(r), dtype=np.float64)
+        if nu.shape != r.shape or not np.all(nu >= 0.0):
+            raise ValueError("nu: the callable must give nu(r) >= 0 at every cell centre")
+    a, b = face_coefficients(edges, r, nu, problem.inner, problem.outer)
     m = cell_masses(problem.sigma0, edges, *problem.sigma0_range)
     mass0 = float(m.sum())
     dt_target = times[-1] / n_steps if times[-1] > 0.0 else 1.0

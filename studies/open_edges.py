@@ -15,7 +15,9 @@ Columns: the loss through each edge (fraction of the initial disc) and its ratio
 solution's; nu_in and nu_out, the constant nu of the 1D disc that loses as much through that
 edge by then (the 1D loss depends on nu t alone, so it is inverted from one solution); the
 nu = 0 run's loss over the nu0 run's of the same edges (what the boundary and the scheme drain
-without physical viscosity); rms v_r/c_s (largest 1 AU band in 3-8 AU) after 5 orbits,
+without physical viscosity); the losses of the 1D disc whose nu(r) is the run's own measured
+nu_eff profile (torque and Reynolds stress, orbits 5-20): what the edges pass if they pass
+exactly the flow the disc's own transport drives; rms v_r/c_s (largest 1 AU band in 3-8 AU) after 5 orbits,
 alpha_R and nu_eff (4-7 AU) over orbits 5-20 as `quiet_disc.py --summary` has them; CPU per orbit.
 """
 from __future__ import annotations
@@ -70,6 +72,24 @@ def loss_curves(cfg, orbits_max, nu_factor_max=8.0, n_times=400, n_cells=800):
         np.concatenate(([0.0], sol.mass_out / sol.mass0))
 
 
+def profile_prediction(cfg, rows, orbit, window=(5.0, 20.0), n_cells=400):
+    """(in, out): the losses by `orbit` of the 1D disc whose nu(r) is the run's own measured
+    nu_eff profile (torque + Reynolds parts, `quiet_disc.py`'s profile_*, mean over the window's
+    samples; flat beyond the measured radii, clipped at 0): what the boundaries would pass if they
+    passed exactly the flow that the disc's own transport drives. NaN without profiles."""
+    sel = [r for r in rows if r["status"] == "ok" and window[0] <= r["orbit"] <= window[1] and r.get("profile_r")]
+    if not sel:
+        return float("nan"), float("nan")
+    radii = np.array(sel[0]["profile_r"])
+    nu_eff = np.nanmean([np.array(r["profile_nu_torque"]) + np.array(r["profile_nu_reyn"]) for r in sel], axis=0)
+    nu0 = units.nu_cgs_to_code(NU0)
+    problem = viscous1d.problem_from_config(cfg)
+    problem = viscous1d.Problem(problem.r_in, problem.r_out, lambda r: nu0 * np.clip(np.interp(r, radii, nu_eff), 0, None),
+                                problem.sigma0, problem.sigma0_range)
+    sol = viscous1d.solve(problem, viscous1d.code_times(cfg, [orbit]), n_cells=n_cells)
+    return float(sol.mass_in[0] / sol.mass0), float(sol.mass_out[0] / sol.mass0)
+
+
 def equivalent_nu(x, f, loss, orbit):
     """The nu [nu0] of the 1D disc that has lost `loss` by `orbit`: f(x) inverted at x = nu t."""
     if not np.isfinite(loss) or loss <= 0.0:
@@ -86,8 +106,9 @@ def at(rows, orbit):
 
 def table(runs, orbit, curves):
     print(f"| run | nu [nu0] | edges | lost in at {orbit:g} (1D) | ratio | nu_in [nu0] | lost out (1D) | ratio | "
-          "nu_out [nu0] | nu = 0 run / this, in / out | rms after 5 | alpha_R (5-20) | nu_eff (5-20) | CPU s / orbit |")
-    print("|" + "---|" * 14)
+          "nu_out [nu0] | nu = 0 run / this, in / out | 1D with the run's nu_eff(r), in / out | rms after 5 | "
+          "alpha_R (5-20) | nu_eff (5-20) | CPU s / orbit |")
+    print("|" + "---|" * 15)
     for name, rows in runs.items():
         row = at(rows, orbit)
         if row is None:
@@ -115,10 +136,11 @@ def table(runs, orbit, curves):
         a_r = np.mean([r["alpha_R"] for r in win]) if win else np.nan
         nu_eff = np.mean([np.mean(r["nu_eff"]) for r in win]) if win else np.nan
         cpu = row["cpu"] / orbit
+        pred_in, pred_out = profile_prediction(cfg, rows, orbit)
         ratio = lambda a, b: f"{a / b:.2f}" if b and np.isfinite(b) else "-"   # noqa: E731
         print(f"| {name} | {nu:g} | {edges} | {row['lost_in']:.4f} ({ref_in:.4f}) | {ratio(row['lost_in'], ref_in)} | "
               f"{nu_in:.2f} | {row['lost_out']:.4f} ({ref_out:.4f}) | {ratio(row['lost_out'], ref_out)} | {nu_out:.2f} | "
-              f"{drain} | {rms:.3f} | {a_r:.1e} | {nu_eff:.2f} | {cpu:.0f} |")
+              f"{drain} | {pred_in:.4f} / {pred_out:.4f} | {rms:.3f} | {a_r:.1e} | {nu_eff:.2f} | {cpu:.0f} |")
 
 
 def inviscid_twin(runs, row):

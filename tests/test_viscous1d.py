@@ -172,3 +172,21 @@ def test_bad_solver_and_command_line_input(capsys):
         with pytest.raises(SystemExit) as exc:
             viscous1d.main(["params/reference.yaml", "--times", "20", *args])
         assert exc.value.code == 2 and option in capsys.readouterr().err
+
+
+def test_radial_nu_profile():
+    """nu may be a callable nu(r): a constant one gives the constant-nu solution bit for bit, and
+    a disc whose nu doubles inside 2 AU loses more through its inner edge than the constant-nu
+    disc and less than one with 2 nu everywhere."""
+    from sphcore import viscous1d as v1
+    cfg = config.validate({"name": "nu_r", "disc": {"n_particles": 1000}, "planets": [], "output": {"t_ref_radius": 5.2}})
+    base = v1.problem_from_config(cfg)
+    times = v1.code_times(cfg, [20.0])
+    ref = v1.solve(base, times, n_cells=200)
+    same = v1.solve(dataclasses.replace(base, nu=lambda r: np.full(r.shape, base.nu)), times, n_cells=200)
+    assert np.array_equal(ref.sigma, same.sigma) and ref.mass_in[0] == same.mass_in[0]
+    inner2 = v1.solve(dataclasses.replace(base, nu=lambda r: base.nu * np.where(r < 2.0, 2.0, 1.0)), times, n_cells=200)
+    double = v1.solve(dataclasses.replace(base, nu=2.0 * base.nu), times, n_cells=200)
+    assert ref.mass_in[0] < inner2.mass_in[0] < double.mass_in[0]
+    with pytest.raises(ValueError, match="nu:"):
+        v1.solve(dataclasses.replace(base, nu=lambda r: -np.ones(r.shape)), times, n_cells=20)
