@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..sph.leafpass import every_row
-from .passes import N_GRAD, N_LIM, mfm_force, mfm_gradient
+from .passes import N_GRAD, N_LIM, N_SCRATCH, mfm_force, mfm_gradient
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
         tau[:] = 0.0
     ax, ay, vsig = timer("mfm_force", mfm_force, x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, nb.runs,
                             mp.pair_overshoot, want_shear, every_row(force_rows, n, ws),
-                            out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", (N_GRAD + 3) * n).reshape(N_GRAD + 3, n)),
+                            out=(ax, ay, ws.array("vsig", n), ws.array("mfm_lgrad", N_SCRATCH * n).reshape(N_SCRATCH, n)),
                             wendland=wendland, exact=True if mp.exact else None,
                             central=True if mp.central else None,
                             stress_w=stress_w if want_shear or mp.edge_central else None,

@@ -23,18 +23,81 @@ pair fluxes conserve linear momentum to round-off. A_ij is not along x_j - x_i: 
 is conserved to the accuracy of the gradients, as in Hopkins 2015 (sect. 2.5). Where S_i is
 nearly singular (det S_i <= 1e-3 (tr S_i)^2 / 4: neighbours on a line) S_i^{-1} is replaced by
 the isotropic 2 / tr S_i.
+
+Floating point: the two passes are compiled without numba's fastmath, so that they give the
+same bits whether a process compiled them or loaded them from the cache. Every operation is the
+IEEE one written, except
+  - the running sums of the pair loops (`sum_add`, `sum_fma`): LLVM's `reassoc` flag without
+    `nsz`, which lets the loop vectoriser split a sum into partial sums (the loops vectorise as
+    they did with fastmath) and no other pass regroup it (LLVM reassociates an operation only
+    when it has both flags);
+  - the multiply-adds written as `fmadd` or `sum_fma` (llvm.fmuladd): one rounding where the CPU
+    has FMA, decided by the code generator alone, not by how the code around them was optimised.
+Why: numba compiles the body of a parallel loop as a library of its own. A process that compiles
+a pass runs that library's code, optimised once; the cached code that later processes load is
+the copy linked into the caller's library and optimised again. With fastmath's reassoc, contract
+and nsz the second optimisation regrouped sums (s_j - (a + b) became (s_j - a) - b) and fused
+other products than the first, so the forces of a process that compiled the passes and of one
+that loaded them differed in the last bits (docs/performance.md). Optimisation keeps IEEE
+operations as they are however often it runs (tests/test_cache_bits.py). Where the fastmath code
+took fewer operations the passes do the same by exact rewrites: the factors 1/2 of the midpoint
+reconstruction, the mean stress and the face c^2 are applied once per particle, and the force
+is summed with its sign reversed (a scaling by 1/2 and a change of sign round exactly).
 """
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
-from ..sph.leafpass import FM, bits_f64, every_row, f64_bits, run_span
+from ..sph.leafpass import bits_f64, every_row, f64_bits, run_span
 from .riemann import hllc_star, isothermal_star
 
 N_GRAD = 6      # gradient rows: dSigma/dx, dSigma/dy, dvx/dx, dvx/dy, dvy/dx, dvy/dy
 N_LIM = 3       # limiter rows: Sigma, vx, vy
+N_SCRATCH = N_GRAD + 4   # rows of the force pass's per-particle scratch (`mfm_force`)
+
+
+@intrinsic
+def sum_add(typingctx, s, x):
+    """s + x (float64) as a term of a running sum, s = sum_add(s, x): an fadd with LLVM's
+    `reassoc` flag alone (module docstring), which the loop vectoriser may split into partial
+    sums and no other pass may regroup."""
+    if s == x == types.float64:
+        def codegen(context, builder, signature, args):
+            return builder.fadd(args[0], args[1], flags=("reassoc",))
+        return types.float64(s, x), codegen
+    return None
+
+
+def _fmuladd(flags):
+    """The code of llvm.fmuladd.f64(a, b, c) = a * b + c with the fast-math `flags`."""
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, (d, d, d)), "llvm.fmuladd.f64")
+        return builder.call(fn, list(args), fastmath=flags)
+    return codegen
+
+
+@intrinsic
+def fmadd(typingctx, a, b, c):
+    """a * b + c (float64) in one rounding where the CPU has FMA, two elsewhere (llvm.fmuladd:
+    the code generator decides, per CPU, not the optimisation of the code around it)."""
+    if a == b == c == types.float64:
+        return types.float64(a, b, c), _fmuladd(())
+    return None
+
+
+@intrinsic
+def sum_fma(typingctx, a, b, s):
+    """s + a * b (float64) as a term of a running sum, s = sum_fma(a, b, s): `fmadd` with the
+    `reassoc` flag alone (`sum_add`), which the loop vectoriser may split into partial sums."""
+    if a == b == s == types.float64:
+        return types.float64(a, b, s), _fmuladd(("reassoc",))
+    return None
 
 
 @njit(inline="always", cache=True)
@@ -46,7 +109,7 @@ def pair_kernel(r, sh, wendland):
     if wendland is None:
         a = max(2.0 - q, 0.0)
         b = max(1.0 - q, 0.0)
-        return SIGMA_2D * inv * inv * (0.25 * a * a * a - b * b * b)
+        return SIGMA_2D * inv * inv * fmadd(-(b * b), b, 0.25 * a * a * a)
     return SIGMA_WC4 * inv * inv * w_c4_shape(q, np.float64)
 
 
@@ -79,9 +142,10 @@ def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wend
     return _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, every_row(active, n), out, wendland)
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
+@njit(parallel=True, cache=True)
 def _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active, out, wendland):
-    """The compiled work of `mfm_gradient`, every argument given (`leafpass.every_row`)."""
+    """The compiled work of `mfm_gradient`, every argument given (`leafpass.every_row`); IEEE
+    arithmetic but for the running sums (module docstring)."""
     n = x.size
     omega, binv, grad, alpha, div, n_nb = out
     for i in prange(n):
@@ -130,19 +194,21 @@ def _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active, out, wendland):
                 sh = hi + h[j]
                 w = pair_kernel(math.sqrt(r2), sh, wendland)
                 inside = r2 < sh * sh
-                om += w
-                sxx += w * dx * dx
-                sxy += w * dx * dy
-                syy += w * dy * dy
+                wdx = w * dx
+                wdy = w * dy
+                om = sum_add(om, w)
+                sxx = sum_fma(wdx, dx, sxx)
+                sxy = sum_fma(wdx, dy, sxy)
+                syy = sum_fma(wdy, dy, syy)
                 ds = sigma[j] - si
                 dux = vx[j] - vxi
                 duy = vy[j] - vyi
-                gs0 += w * ds * dx
-                gs1 += w * ds * dy
-                gx0 += w * dux * dx
-                gx1 += w * dux * dy
-                gy0 += w * duy * dx
-                gy1 += w * duy * dy
+                gs0 = sum_fma(wdx, ds, gs0)
+                gs1 = sum_fma(wdy, ds, gs1)
+                gx0 = sum_fma(wdx, dux, gx0)
+                gx1 = sum_fma(wdy, dux, gx1)
+                gy0 = sum_fma(wdx, duy, gy0)
+                gy1 = sum_fma(wdy, duy, gy1)
                 smax = max(smax, f64_bits(max(ds, 0.0) if inside else 0.0))
                 smin = max(smin, f64_bits(max(-ds, 0.0) if inside else 0.0))
                 uxmax = max(uxmax, f64_bits(max(dux, 0.0) if inside else 0.0))
@@ -221,9 +287,10 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
     vsig_i = max_j (c_ij + max(0, -(v_j - v_i) . (x_j - x_i) / r_ij)) over the neighbours: with
     c_i added by the Courant criterion it is the MFM signal speed c_i + c_j - min(0, v_ij .
     r_ij / r_ij) of Hopkins 2015 (sect. 2.9). out = (ax, ay, vsig, lgrad): arrays of n and a
-    (6, n) scratch (the limited gradients alpha^q grad q); with `active` (uint8) only its rows
-    are written (vsig 0 elsewhere). Branch-free pair loop with HLLC (pairs outside the support
-    and i itself have A_ij = 0 and add nothing), so it vectorises as the SPH passes do.
+    (N_SCRATCH, n) scratch (per particle: half the limited gradients alpha^q grad q, minus half
+    tau, half c_s^2); with `active` (uint8) only its rows are written (vsig 0 elsewhere).
+    Branch-free pair loop with HLLC (pairs outside the support and i itself have A_ij = 0 and add
+    nothing), so it vectorises as the SPH passes do.
 
     central=True (compile-time; `mfm.faces: central`): every face vector is replaced by its
     projection on the pair's separation, A_ij -> (A_ij . e_ij) e_ij, e_ij = (x_j - x_i)/r_ij,
@@ -240,27 +307,32 @@ def mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overs
         A_ij -> w_i w_j A_ij + (1 - w_i w_j) (A_ij . e_ij) e_ij."""
     n = x.size
     if out is None:
-        out = (np.zeros(n), np.zeros(n), np.zeros(n), np.empty((N_GRAD + 3, n)))
+        out = (np.zeros(n), np.zeros(n), np.zeros(n), np.empty((N_SCRATCH, n)))
     return _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear,
                       every_row(active, n), out, wendland, exact, central, stress_w, edge_central)
 
 
-@njit(parallel=True, fastmath=FM, cache=True)
+@njit(parallel=True, cache=True)
 def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, overshoot, want_shear, active, out,
                wendland, exact, central, stress_w, edge_central):
     """The compiled work of `mfm_force`, every argument given (`leafpass.every_row`); the rows
-    not evaluated get vsig 0."""
+    not evaluated get vsig 0. IEEE arithmetic but for the running sums (module docstring)."""
     n = x.size
     ax, ay, vsig, lgrad = out
     tx = lgrad[N_GRAD]
     txy = lgrad[N_GRAD + 1]
     ty = lgrad[N_GRAD + 2]
-    for i in prange(n):   # the limited gradients, so that both rows of a pair use the same numbers
+    hc2 = lgrad[N_GRAD + 3]
+    # per particle, so that both rows of a pair use the same numbers: half the limited gradients
+    # (the midpoint is d / 2 away), minus half the stress, half c_s^2 (exact: each pair's terms
+    # have the bits of the docstring's formulas)
+    for i in prange(n):
         for k in range(N_GRAD):
-            lgrad[k, i] = alpha[k // 2, i] * grad[k, i]
-        tx[i] = tau[i, 0] if want_shear else 0.0
-        txy[i] = tau[i, 1] if want_shear else 0.0
-        ty[i] = tau[i, 2] if want_shear else 0.0
+            lgrad[k, i] = 0.5 * (alpha[k // 2, i] * grad[k, i])
+        tx[i] = -0.5 * tau[i, 0] if want_shear else 0.0
+        txy[i] = -0.5 * tau[i, 1] if want_shear else 0.0
+        ty[i] = -0.5 * tau[i, 2] if want_shear else 0.0
+        hc2[i] = 0.5 * (cs[i] * cs[i])
     for i in prange(n):
         if active[i] == 0:
             vsig[i] = 0.0
@@ -271,7 +343,7 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
         si = sigma[i]
         vxi = vx[i]
         vyi = vy[i]
-        c2i = cs[i] * cs[i]
+        hc2i = hc2[i]
         bi0 = binv[0, i]
         bi1 = binv[1, i]
         bi2 = binv[2, i]
@@ -284,8 +356,8 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
         ti0 = tx[i]
         ti1 = txy[i]
         ti2 = ty[i]
-        fx = 0.0
-        fy = 0.0
+        fxn = 0.0   # minus the force: sum_j (P*_ij A_ij - tau_ij . A_ij)
+        fyn = 0.0
         vmax = 0   # the bits of a maximum of non-negative floats (`leafpass.f64_bits`)
         for k in range(runs[i, 0]):   # the runs of i (`leafpass.leaf_runs`)
             j0, nj = run_span(runs, i, k)
@@ -293,13 +365,13 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
                 j = j0 + jj
                 dx = x[j] - xi
                 dy = y[j] - yi
-                r2 = dx * dx + dy * dy
+                r2 = fmadd(dx, dx, dy * dy)
                 r = math.sqrt(r2)
                 sh = hi + h[j]
                 w = pair_kernel(r, sh, wendland)
                 inside = (r2 < sh * sh) & (r2 > 0.0)
-                a_x = w * ((bi0 + binv[0, j]) * dx + (bi1 + binv[1, j]) * dy)
-                a_y = w * ((bi1 + binv[1, j]) * dx + (bi2 + binv[2, j]) * dy)
+                a_x = w * fmadd(bi0 + binv[0, j], dx, (bi1 + binv[1, j]) * dy)
+                a_y = w * fmadd(bi1 + binv[1, j], dx, (bi2 + binv[2, j]) * dy)
                 if central is not None:   # (A . e) e = (A . d) d / r^2
                     proj = (a_x * dx + a_y * dy) / max(r2, 1e-300)
                     a_x = proj * dx
@@ -311,46 +383,45 @@ def _mfm_force(x, y, vx, vy, m, sigma, h, cs, binv, grad, alpha, tau, runs, over
                         proj = (1.0 - wij) * (a_x * dx + a_y * dy) / max(r2, 1e-300)
                         a_x = wij * a_x + proj * dx
                         a_y = wij * a_y + proj * dy
-                a_n = max(math.sqrt(a_x * a_x + a_y * a_y), 1e-300)
+                a_n = max(math.sqrt(fmadd(a_x, a_x, a_y * a_y)), 1e-300)
                 nx = a_x / a_n
                 ny = a_y / a_n
-                # reconstruction to the midpoint: x_ij - x_i = d, x_ij - x_j = -d
-                hx = 0.5 * dx
-                hy = 0.5 * dy
+                # reconstruction to the midpoint, x_ij - x_i = d / 2, x_ij - x_j = -d / 2 (gi, lgrad:
+                # half the limited gradients)
                 sj = sigma[j]
                 vxj = vx[j]
                 vyj = vy[j]
                 s_floor = 0.5 * min(si, sj)
-                s_l = max(pair_limit(si + (gi0 * hx + gi1 * hy), si, sj, overshoot), s_floor)
-                s_r = max(pair_limit(sj - (lgrad[0, j] * hx + lgrad[1, j] * hy), sj, si, overshoot), s_floor)
-                vx_l = pair_limit(vxi + (gi2 * hx + gi3 * hy), vxi, vxj, overshoot)
-                vy_l = pair_limit(vyi + (gi4 * hx + gi5 * hy), vyi, vyj, overshoot)
-                vx_r = pair_limit(vxj - (lgrad[2, j] * hx + lgrad[3, j] * hy), vxj, vxi, overshoot)
-                vy_r = pair_limit(vyj - (lgrad[4, j] * hx + lgrad[5, j] * hy), vyj, vyi, overshoot)
-                u_l = vx_l * nx + vy_l * ny
-                u_r = vx_r * nx + vy_r * ny
-                c2 = 0.5 * (c2i + cs[j] * cs[j])
+                s_l = max(pair_limit(si + fmadd(gi0, dx, gi1 * dy), si, sj, overshoot), s_floor)
+                s_r = max(pair_limit(sj - fmadd(lgrad[0, j], dx, lgrad[1, j] * dy), sj, si, overshoot), s_floor)
+                vx_l = pair_limit(vxi + fmadd(gi2, dx, gi3 * dy), vxi, vxj, overshoot)
+                vy_l = pair_limit(vyi + fmadd(gi4, dx, gi5 * dy), vyi, vyj, overshoot)
+                vx_r = pair_limit(vxj - fmadd(lgrad[2, j], dx, lgrad[3, j] * dy), vxj, vxi, overshoot)
+                vy_r = pair_limit(vyj - fmadd(lgrad[4, j], dx, lgrad[5, j] * dy), vyj, vyi, overshoot)
+                u_l = fmadd(vx_l, nx, vy_l * ny)
+                u_r = fmadd(vx_r, nx, vy_r * ny)
+                c2 = hc2i + hc2[j]   # (c_i^2 + c_j^2) / 2
                 c_f = math.sqrt(c2)
                 if exact is None:
                     s_star = hllc_star(s_l, u_l, s_r, u_r, c_f)
                 else:
                     s_star = isothermal_star(s_l, u_l, s_r, u_r, c_f)[0] if inside else 0.0
                 p_star = c2 * s_star
-                fx -= p_star * a_x
-                fy -= p_star * a_y
+                fxn = sum_fma(p_star, a_x, fxn)
+                fyn = sum_fma(p_star, a_y, fyn)
                 if want_shear:
-                    t0 = 0.5 * (ti0 + tx[j])
-                    t1 = 0.5 * (ti1 + txy[j])
-                    t2 = 0.5 * (ti2 + ty[j])
+                    t0 = ti0 + tx[j]   # -tau_ij
+                    t1 = ti1 + txy[j]
+                    t2 = ti2 + ty[j]
                     if stress_w is not None:   # no viscous flux to or from a particle of weight 0
                         t0 *= wij
                         t1 *= wij
                         t2 *= wij
-                    fx += t0 * a_x + t1 * a_y
-                    fy += t1 * a_x + t2 * a_y
-                approach = -((vxj - vxi) * dx + (vyj - vyi) * dy) / max(r, 1e-300)
+                    fxn = sum_fma(t1, a_y, sum_fma(t0, a_x, fxn))
+                    fyn = sum_fma(t2, a_y, sum_fma(t1, a_x, fyn))
+                approach = fmadd(vxi - vxj, dx, (vyi - vyj) * dy) / max(r, 1e-300)   # -(v_j - v_i) . d / r
                 vmax = max(vmax, f64_bits(c_f + max(approach, 0.0) if inside else 0.0))
-        ax[i] = fx / m[i]
-        ay[i] = fy / m[i]
+        ax[i] = -fxn / m[i]
+        ay[i] = -fyn / m[i]
         vsig[i] = bits_f64(vmax)
     return ax, ay, vsig
