@@ -87,7 +87,7 @@ class Reference:
         self.lam = np.maximum(lam, 0.0)
         self.r_edges = np.asarray(r_edges, dtype=np.float64)
         self.mass0 = float(m0.sum())
-        proj = self._bin_operator(edges, r, area, self.r_edges)             # bin masses from cell masses
+        proj = self.bin_operator(edges, r, area, self.r_edges)             # bin masses from cell masses
         self._modes = (proj @ (q / sc[:, None])) * (q.T @ (sc * m0))[None, :]   # (bins, modes)
         self._rate0 = proj @ self._lm(m0, c, d)
 
@@ -99,7 +99,7 @@ class Reference:
         return flux[:-1] - flux[1:]
 
     @staticmethod
-    def _bin_operator(edges, r, area, r_bins):
+    def bin_operator(edges, r, area, r_bins):
         """(bins, cells): the mass of each bin from the cell masses (Sigma linear between the
         cell centres, constant beyond the outermost ones; 6-point Gauss per bin)."""
         lo, hi = r_bins[:-1], r_bins[1:]

@@ -28,7 +28,7 @@ def test_reference_is_the_1d_solution_in_exact_time(ring):
     sol = viscous1d.solve(problem, times, n_cells=800, n_steps=6400)
     e1, r1 = viscous1d.log_grid(problem.r_in, problem.r_out, 800)
     area = np.pi * (e1[1:] ** 2 - e1[:-1] ** 2)
-    binned = (ref._bin_operator(e1, r1, area, edges) @ (sol.sigma * area).T).T
+    binned = (ref.bin_operator(e1, r1, area, edges) @ (sol.sigma * area).T).T
     assert np.max(np.abs(binned - ref.bin_masses(times))) < 1e-6 * binned.max()
     # the bins hold the 1D mass (the ring lies in 0.7-1.3 R0 at t = 0), to the interpolation of
     # Sigma between the cell centres (measured 1.3e-5)
@@ -47,7 +47,7 @@ def test_fit_recovers_nu_from_poisson_noise(ring, nu_true):
     sol = viscous1d.solve(problem, times, n_cells=600)          # another grid and the time steps
     e1, r1 = viscous1d.log_grid(problem.r_in, problem.r_out, 600)
     a1 = np.pi * (e1[1:] ** 2 - e1[:-1] ** 2)
-    mass = (ref._bin_operator(e1, r1, a1, edges) @ (sol.sigma * a1).T).T
+    mass = (ref.bin_operator(e1, r1, a1, edges) @ (sol.sigma * a1).T).T
     mp = ref.mass0 / 20000
     counts = np.random.default_rng(int(100 * nu_true)).poisson(np.maximum(mass, 0.0) / mp)
     fit = ringfit.fit_profiles(cfg, times, edges, counts * mp / area, reference=ref, bootstrap=200)
