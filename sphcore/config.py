@@ -171,14 +171,19 @@ DEFAULTS = {
 # the open boundaries (docs/stability.md, "A quiet disc": the variant that came closest to a
 # quiet disc, at 1.3x the cost per particle-step).
 # mfm: the meshless finite-mass hydrodynamics (docs/stability.md, "A linearly consistent scheme:
-# MFM") with the quiet scheme's disc edges (damping zones, equilibrium start, held annuli); the
-# SPH dissipation terms off (the Riemann solver's upwinding takes their place).
+# MFM"), the SPH dissipation terms off (the Riemann solver's upwinding takes their place), an
+# equilibrium start, and open edges that pass the disc's viscous flow (docs/stability.md, "Open
+# boundaries"): outflow annuli (held particles whose Sigma follows the disc's edge, no viscous
+# stress across the edge, particles removed where they cross it) and damping zones that relax
+# the velocities to their azimuthal mean, 1 AU wide inside each edge (the inner one over the
+# disc's least resolved, noisiest AU).
 SCHEMES = {
     "paper": {},
     "quiet": {"viscosity": {"rav": True},
               "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
     "mfm": {"mfm": {"enabled": True}, "viscosity": {"bulk": False, "xsph": False}, "sph": {"pair_precision": "float64"},
-            "disc": {"damping_in": 0.2, "damping_out": 1.0, "equilibrium_start": "binned", "buffer": 2.5}},
+            "disc": {"damping_in": 1.0, "damping_out": 1.0, "damping_target": "mean", "equilibrium_start": "binned",
+                     "buffer": 2.5, "inner_edge": "outflow", "outer_edge": "outflow"}},
 }
 
 PLANET_DEFAULTS = {

@@ -31,7 +31,8 @@ from sphcore.config import validate
 from sphcore.simulation import Simulation
 
 TOLERANCE = 1e-12
-DISC = {"n_particles": 1200, "r_in": 3.0, "r_out": 5.0, "mass": 0.01}
+# the quiet scheme's zone widths (0.2 and 1.0 AU) on this 2 AU wide disc for both schemes
+DISC = {"n_particles": 1200, "r_in": 3.0, "r_out": 5.0, "mass": 0.01, "damping_in": 0.2, "damping_out": 1.0}
 PLANET = {"mass": 5.0, "a": 4.0, "orbit": "fixed", "accretion": "fixed"}
 
 
