@@ -57,7 +57,12 @@ def read_runs(path, names=None):
 
 
 def run_config(row):
-    return validate(merge(base_config(row["setup"], row["n0"]), row["variant"]))
+    """The run's configuration: its variant over the study's base, with the disc section as the
+    run had it (`disc_config`, which keeps the edge settings of the preset of its day)."""
+    cfg = merge(base_config(row["setup"], row["n0"]), row["variant"])
+    if "disc_config" in row:
+        cfg["disc"] = row["disc_config"]
+    return validate(cfg)
 
 
 def loss_curves(cfg, orbits_max, nu_factor_max=8.0, n_times=400, n_cells=800):
@@ -118,7 +123,11 @@ def table(runs, orbit, curves):
         nu = cfg["viscosity"]["nu"] / NU0
         d = cfg["disc"]
         edges = f"{d['inner_edge']}/{d['outer_edge']}" if d["buffer"] > 0 else "free/free"
-        edges += "" if not (d["damping_in"] or d["damping_out"]) else f", zones {d['damping_target']}"
+        edges += "" if not (d["damping_in"] or d["damping_out"]) else \
+            f", zones {d['damping_target']} {d['damping_in']:g}/{d['damping_out']:g} AU"
+        edges += f", h/H <= {d['max_h_over_H']:g}" if d["max_h_over_H"] else ""
+        edges += f", {cfg['sph']['n_neighbours']} nb" if cfg["sph"]["n_neighbours"] != 60 else ""
+        edges += ", central edge faces" if cfg["mfm"]["edge_faces"] == "central" else ""
         x, f_in, f_out = curves(cfg)
         ref_in = float(np.interp(nu * orbit, x, f_in)) if nu > 0 else np.nan
         ref_out = float(np.interp(nu * orbit, x, f_out)) if nu > 0 else np.nan
@@ -167,13 +176,13 @@ def plot(runs, curves, out):
         nu = cfg["viscosity"]["nu"] / NU0
         t = np.array([r["orbit"] for r in rows])
         for ax, key, k in ((axes[0], "lost_in", 1), (axes[1], "lost_out", 2)):
-            line, = ax.plot(t, [r[key] for r in rows], label=name)
+            line, = ax.plot(t, [r[key] for r in rows], label=name, ls="-" if nu > 0 else ":")
             if nu > 0 and nu not in done:
                 curve = curves(cfg)
                 ax.plot(t, np.interp(nu * t, curve[0], curve[k]), color="k", ls="--", lw=0.8)
         done.add(nu)
-    axes[0].set(xlabel="t [orbits at 5.2 AU]", ylabel="fraction of the disc lost", title="inner boundary")
-    axes[1].set(xlabel="t [orbits at 5.2 AU]", title="outer boundary (dashed: 1D zero-torque disc)")
+    axes[0].set(xlabel="t [orbits at 5.2 AU]", ylabel="fraction of the disc lost", title="inner boundary (dashed: 1D, zero torque)")
+    axes[1].set(xlabel="t [orbits at 5.2 AU]", title="outer boundary (dotted: runs with nu = 0)")
     axes[0].legend(fontsize=7)
     fig.savefig(out, dpi=120)
     print(f"plot: {out}")

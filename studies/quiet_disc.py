@@ -230,7 +230,7 @@ def main():
         row = {"name": args.name, "setup": args.setup, "n0": args.n, "variant": change, "orbit": orbit,
                "status": status, "n": int(sim.gas.n), "mass": disc / m0, "mass_integrated": sim.gas.disc_mass() / m0,
                "lost_in": (sim.ledger.lost_inner + beyond_in) / m0, "lost_out": (sim.ledger.lost_outer + beyond_out) / m0,
-               "steps": sim.step_count,
+               "steps": sim.step_count, "disc_config": cfg["disc"],
                "cpu": time.process_time() - cpu0, "wall": time.time() - wall0}
         row.update(measure(sim, args.setup, cfg["eos"]["h_over_r"]))
         row["hH_eff"] = row["hH"] * sig_ratio
