@@ -48,7 +48,8 @@ from .mfm.hydro import mfm_hydro
 from .pointwise import merge_rows, smoothing_length, zero_unless
 from .sph.leafpass import (SLACK, active_leaves, every_row, leaf_candidates, leaf_neighbours, reuse_candidates,
                             walked_leaves)
-from .sph.passes import corrected_gradient, inverse_moments, leaf_density, leaf_force, leaf_gradient
+from .sph.corrections import corrected_gradient, inverse_moments
+from .sph.passes import leaf_density, leaf_force, leaf_gradient
 from .sph.neighbours import LEAF, tree_size
 from .sph import single
 from .sph.rows import needed_rows_box, neighbour_rows

@@ -1,4 +1,4 @@
-"""The terms for a quiet disc (sph/kernels.py Wendland C4, sph/passes.rav_pair /
+"""The terms for a quiet disc (sph/kernels.py Wendland C4, sph/corrections.rav_pair /
 corrected_gradient, the pairwise shear form, physics/damping.py): each checked against its formula.
 
 Why: the Wendland C4 leaf passes must evaluate the same sums as the list-based reference
@@ -14,7 +14,7 @@ from scipy.integrate import quad
 
 from sphcore.physics import damping
 from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
-from sphcore.sph import kernels, leafpass, passes, reference
+from sphcore.sph import corrections, kernels, leafpass, passes, reference
 from sphcore.sph.neighbours import morton_order, neighbour_list
 
 from test_leafpass import _particles   # a Keplerian disc of 3000 particles with h varying 2x
@@ -80,7 +80,7 @@ def _rav_accel(x, y, vx, vy, m, h, limiter=1):
     sig = passes.leaf_density(x, y, m, h, nb.runs)
     cmat = np.zeros((x.size, 3))
     _, div, vgrad, _, _ = passes.leaf_gradient(x, y, vx, vy, m, sig, h, nb.runs, True, False, cmat=cmat)
-    gradv = passes.corrected_gradient(vgrad, cmat)
+    gradv = corrections.corrected_gradient(vgrad, cmat)
     cs = np.full(x.size, 1.0)
     zero = np.zeros(x.size)
     tau = np.zeros((1, 3))
@@ -182,7 +182,7 @@ def _iad_accel(x, y, m, h, pressure, iad):
     z = np.zeros(x.size)
     _, div, _, _, _ = passes.leaf_gradient(x, y, z, z, m, sig, h, nb.runs, False, False, tmat=tmat)
     p = pressure(x, y) * np.ones(x.size)
-    tinv = passes.inverse_moments(tmat) if iad else None
+    tinv = corrections.inverse_moments(tmat) if iad else None
     ax, ay, _ = passes.leaf_force(x, y, z, z, m, sig, h, p, div, np.zeros((1, 3)), np.ones(x.size), nb.runs, OFF,
                                   tinv=tinv)
     return ax, ay, sig

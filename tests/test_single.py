@@ -8,7 +8,7 @@ which the split positions (x = hi + lo) restore.
 import numpy as np
 
 from sphcore.physics.viscosity import ViscositySwitches, shear_tensor
-from sphcore.sph import leafpass, passes, single
+from sphcore.sph import corrections, leafpass, passes, single
 from sphcore.sph.neighbours import morton_order
 from sphcore.workspace import Workspace
 from test_leafpass import _particles   # a Keplerian disc of 3000 particles with h varying 2x
@@ -33,7 +33,7 @@ def _passes(x, y, vx, vy, m, h, f32):
                                                    lo=lo)
     tau = shear_tensor(vgrad, 1e-5, sigma)
     cs = 0.05 / np.sqrt(np.hypot(x, y))
-    gradv = passes.corrected_gradient(vgrad, cmat)
+    gradv = corrections.corrected_gradient(vgrad, cmat)
     if f32:
         div, cs32, gradv = single.single(ws, "div", div), single.single(ws, "cs", cs), single.single(ws, "gradv", gradv)
     else:
