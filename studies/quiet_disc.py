@@ -6,7 +6,11 @@ Command: python studies/quiet_disc.py --setup disc --n 36000 --orbits 50 --name 
     (one row; the variants' JSON as in the tables), then python studies/quiet_disc.py --summary FILE
 
     python studies/quiet_disc.py --setup annulus|disc|jupiter --n N --orbits T --name NAME \
-        [--variant '{"viscosity": {...}, "sph": {...}, "disc": {...}}'] [--every 0.5] [--out FILE]
+        [--variant '{"viscosity": {...}, "sph": {...}, "disc": {...}}'] [--every 0.5] [--out FILE] \
+        [--checkpoint DIR [--checkpoint-every 10]]
+    python studies/quiet_disc.py --resume DIR/restart_*.nc --orbits T --name NAME [--out FILE] ...
+        (continues a run that wrote --checkpoint files: its rows go on from the restart's time, its cpu
+        and wall counted from the run's start; set-up and variant are the restart's)
     python studies/quiet_disc.py --summary FILE [--orbits 1,4,10,20,50] [--runs A,B] [--plot F.png] ...   (the decision table)
 
 Set-ups (H/r = 0.05, 100 M4 neighbours unless the variant changes them; one "orbit" = the
@@ -213,13 +217,34 @@ def main():
     ap.add_argument("--summary", help="print the decision table of this JSON-lines file and exit (its own options: "
                                       "--orbits, --avg, --nu-avg, --band, --mass-at)")
     ap.add_argument("--snap-at", default="", help="orbits (comma-separated) at which to save particle npz files")
+    ap.add_argument("--checkpoint", default=None, help="directory for restart files (the latest kept), "
+                                                       "each with a JSON sidecar of the run's options")
+    ap.add_argument("--checkpoint-every", type=float, default=10.0, help="orbits between restart files")
+    ap.add_argument("--resume", default=None, help="a restart file written with --checkpoint, continued to --orbits")
     args = ap.parse_args()
+    if args.checkpoint_every <= 0:
+        ap.error("--checkpoint-every must be > 0 orbits")
     snaps = {round(float(v), 3) for v in args.snap_at.split(",") if v}
-    change = json.loads(args.variant)
-    cfg = validate(merge(base_config(args.setup, args.n), change))
+    spent = {"cpu": 0.0, "wall": 0.0}
+    if args.resume:
+        import xarray as xr
+        side = Path(args.resume).with_suffix(".json")
+        if not side.exists():
+            ap.error(f"--resume: {side} (the run's options, written with the restart file) is missing")
+        prev = json.loads(side.read_text())
+        args.setup, args.n, change = prev["setup"], prev["n0"], prev["variant"]
+        spent = {"cpu": prev["cpu"], "wall": prev["wall"]}
+        with xr.open_dataset(args.resume) as ds:
+            ds.load()
+        sim = Simulation.from_dataset(ds, log=lambda msg: None)
+        cfg = sim.cfg
+    else:
+        change = json.loads(args.variant)
+        cfg = validate(merge(base_config(args.setup, args.n), change))
     sig_ratio = kernels.sigma_per_h(cfg["sph"]["kernel"]) / kernels.sigma_per_h("m4")
-    cpu0, wall0 = time.process_time(), time.time()
-    sim = Simulation.from_config(cfg, log=lambda msg: None)
+    cpu0, wall0 = time.process_time() - spent["cpu"], time.time() - spent["wall"]
+    if not args.resume:
+        sim = Simulation.from_config(cfg, log=lambda msg: None)
     m0 = sim.mass_initial
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     out = open(args.out, "a")
@@ -240,8 +265,19 @@ def main():
               f"nu {np.mean(row['nu_eff']):+.2f} (T {np.mean(row['nu_torque']):+.2f}) mass {row['mass']:.3f} "
               f"hH {row['hH']:.2f} steps {row['steps']} cpu {row['cpu']:.0f}", flush=True)
 
-    emit(0.0)
-    k = 0
+    def checkpoint():
+        path = Path(sim.write_checkpoint(args.checkpoint, keep=1))
+        path.with_suffix(".json").write_text(json.dumps(
+            {"setup": args.setup, "n0": args.n, "variant": change, "name": args.name,
+             "cpu": time.process_time() - cpu0, "wall": time.time() - wall0}))
+        for old in Path(args.checkpoint).glob("restart_*.json"):   # sidecars of restart files no longer kept
+            if not old.with_suffix(".nc").exists():
+                old.unlink()
+
+    unit = sim.params.output.time_unit
+    k = int(round(sim.t / unit / args.every))
+    if not args.resume:
+        emit(0.0)
     while True:
         k += 1
         t_orb = args.every * k
@@ -254,6 +290,9 @@ def main():
             emit(sim.t / sim.params.output.time_unit, status=f"failed: {type(exc).__name__}: {exc}"[:400])
             break
         emit(t_orb)
+        if args.checkpoint and (abs(t_orb / args.checkpoint_every - round(t_orb / args.checkpoint_every)) < 1e-6
+                                or t_orb + args.every > args.orbits + 1e-9):
+            checkpoint()
         if round(t_orb, 3) in snaps:
             g = sim.gas
             np.savez_compressed(Path(args.out).parent / f"snap_{args.setup}_{args.name}_{args.n}_{t_orb:g}.npz",
