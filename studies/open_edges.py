@@ -47,7 +47,8 @@ def read_runs(path, names=None):
     runs = OrderedDict()
     for line in open(path):
         row = json.loads(line)
-        runs.setdefault(row["name"], []).append(row)
+        runs.setdefault(row["name"], {})[round(row["orbit"], 3)] = row   # a resumed run's repeated rows: the last
+    runs = OrderedDict((k, [v[t] for t in sorted(v)]) for k, v in runs.items())
     if names:
         missing = sorted(set(names) - set(runs))
         if missing:
@@ -112,8 +113,8 @@ def at(rows, orbit):
 def table(runs, orbit, curves):
     print(f"| run | nu [nu0] | edges | lost in at {orbit:g} (1D) | ratio | nu_in [nu0] | lost out (1D) | ratio | "
           "nu_out [nu0] | nu = 0 run / this, in / out | 1D with the run's nu_eff(r), in / out | rms after 5 | "
-          "alpha_R (5-20) | nu_eff (5-20) | CPU s / orbit |")
-    print("|" + "---|" * 15)
+          "alpha_R (5-20) | nu_eff (5-20) [nu0] | nu_eff / nu | CPU s / orbit |")
+    print("|" + "---|" * 16)
     for name, rows in runs.items():
         row = at(rows, orbit)
         if row is None:
@@ -149,7 +150,8 @@ def table(runs, orbit, curves):
         ratio = lambda a, b: f"{a / b:.2f}" if b and np.isfinite(b) else "-"   # noqa: E731
         print(f"| {name} | {nu:g} | {edges} | {row['lost_in']:.4f} ({ref_in:.4f}) | {ratio(row['lost_in'], ref_in)} | "
               f"{nu_in:.2f} | {row['lost_out']:.4f} ({ref_out:.4f}) | {ratio(row['lost_out'], ref_out)} | {nu_out:.2f} | "
-              f"{drain} | {pred_in:.4f} / {pred_out:.4f} | {rms:.3f} | {a_r:.1e} | {nu_eff:.2f} | {cpu:.0f} |")
+              f"{drain} | {pred_in:.4f} / {pred_out:.4f} | {rms:.3f} | {a_r:.1e} | {nu_eff:.2f} | "
+              f"{ratio(nu_eff, nu)} | {cpu:.0f} |")
 
 
 def inviscid_twin(runs, row):
