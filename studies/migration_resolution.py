@@ -92,18 +92,32 @@ def run(args):
     from sphcore.simulation import Simulation
     relax_cfg, branch_cfgs = configs(args.n, args.scheme)
     name = args.name or f"{args.scheme}{args.n // 1000}k"
-    sim = Simulation.from_config(relax_cfg, log=lambda msg: None)
-    c0 = time.process_time()
-    until = args.relax * sim.params.output.time_unit
-    while sim.t < until:
-        sim.step()
-    cpu_relax = time.process_time() - c0
+    out_path = Path(args.out)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    # the relaxation's end state, kept beside the output so that further branches start from it
+    relaxed = out_path.parent / "migration_resolution" / f"{name}_relax{args.relax:g}.nc"
+    if relaxed.exists():
+        import xarray as xr
+        with xr.open_dataset(relaxed) as ds:
+            ds.load()
+        sim = Simulation.from_dataset(ds, log=lambda msg: None)
+        cpu_relax = float(ds.attrs["study_cpu_relax"])
+    else:
+        sim = Simulation.from_config(relax_cfg, log=lambda msg: None)
+        c0 = time.process_time()
+        until = args.relax * sim.params.output.time_unit
+        while sim.t < until:
+            sim.step()
+        cpu_relax = time.process_time() - c0
     state = sim.to_dataset()
+    if not relaxed.exists():
+        from sphcore import io
+        relaxed.parent.mkdir(parents=True, exist_ok=True)
+        state.attrs["study_cpu_relax"] = cpu_relax
+        io.write_atomic(state, relaxed)
     m_relax = sim.mass_initial
     print(f"{name}: relaxed {args.relax:g} orbits in {cpu_relax:.0f} CPU s, disc {sim.mass_split()[0] / m_relax:.3f}",
           flush=True)
-    out_path = Path(args.out)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
     for branch in args.branches.split(","):
         b = Simulation.init_from(state, branch_cfgs[branch], log=lambda msg: None)
         m0 = b.mass_initial
