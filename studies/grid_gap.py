@@ -301,11 +301,18 @@ def summary():
         color = "k" if r["scheme"] == "quiet" and not r["variant"] else ("C1" if r["scheme"] == "mfm" else "C0")
         ax.plot(cpu_h, s["L1"], "o", color=color, mfc="none" if r.get("cpu_note") else color)
         ax.annotate(f"{r['name']}", (cpu_h, s["L1"]), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    # the grid code's own point: 100 orbits in 23 min on one core of this machine kind (the
+    # reference's README); its L1 against its own 256 x 512 run is at most the 1-3 % by which the
+    # two differ in 3.5-7 AU, drawn as an upper limit at 0.03
+    grid_cpu_h = 23.0 / 60.0 * 20.0 / 100.0
+    ax.errorbar([grid_cpu_h], [0.03], yerr=[[0.012], [0.0]], uplims=[True], fmt="s", color="k", mfc="w", ms=6)
+    ax.annotate("grid code 192 x 384\n(L1 vs 256 x 512 <= 0.03)", (grid_cpu_h, 0.03), textcoords="offset points",
+                xytext=(6, -4), fontsize=7)
     ax.plot([], [], "ko", label="default scheme")
     ax.plot([], [], "o", color="C0", label="SPH variants")
     ax.plot([], [], "o", color="C1", label="MFM")
     ax.plot([], [], "o", color="C1", mfc="none", label="MFM, CPU of the scalar passes")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="lower right")
     ax.axhline(0.10, color="grey", ls="--", lw=0.8)
     ax.axvline(0.25, color="grey", ls=":", lw=0.8)
     ax.set_xscale("log")
