@@ -5,6 +5,8 @@ Docs: docs/results.md, "Migration (Figs. 5, 6)": the resolution study.
     NUMBA_NUM_THREADS=1 python studies/migration_resolution.py run --n 16000 [--scheme mfm]
         [--relax 100] [--years 5000] [--every 100] [--branches fixed,growing,none] [--name LABEL]
     python studies/migration_resolution.py table [--at 1000,3000,5000]
+    python studies/migration_resolution.py plot FILE.png     (a, the accreted mass, the disc mass and
+                                                             the CPU against t, one panel row per branch)
 
 The `figures` profile's migration runs as the workflow composes them (workflow/scripts/study.py:
 the disc 1-13 AU with 3.33e-3 Msun, a Jupiter on a fixed orbit at 5.2 AU accreting at fixed
@@ -177,6 +179,49 @@ def table(args):
                       f"{(r['cpu_relax'] + r['cpu']) / 3600:.2f} |")
 
 
+def plot(args):
+    """a(t), the accreted mass, the disc left and the branch's CPU against t for every run, one
+    row of panels per branch (the type II drift 3 nu / (2 a) from 5.2 AU dashed in the a panel)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from sphcore import units
+    rows = [json.loads(line) for line in open(args.out)]
+    rows = [r for r in rows if "a" in r]
+    branches = [b for b in ("fixed", "growing", "none") if any(r["branch"] == b for r in rows)]
+    runs = sorted({(r["scheme"], r["n0"], r["name"]) for r in rows})
+    fig, axes = plt.subplots(len(branches), 4, figsize=(14, 3.2 * len(branches)), squeeze=False,
+                             constrained_layout=True)
+    nu = units.nu_cgs_to_code(1.0e15)
+    for row_axes, branch in zip(axes, branches):
+        for k, (scheme, n, name) in enumerate(runs):
+            sel = {r["t"]: r for r in rows if r["name"] == name and r["branch"] == branch}
+            if not sel:
+                continue
+            t = np.array(sorted(sel))
+            get = lambda key: np.array([sel[v][key] for v in t])   # noqa: E731
+            style = dict(color=f"C{k}", ls="-" if scheme == "mfm" else "--", label=f"{name} ({n})")
+            row_axes[0].plot(t, get("a"), **style)
+            row_axes[1].plot(t, get("accreted"), **style)
+            row_axes[2].plot(t, get("disc"), **style)
+            row_axes[3].plot(t, get("cpu") / 3600, **style)
+        t_max = max(r["t"] for r in rows if r["branch"] == branch)
+        t_line = np.linspace(0.0, t_max, 50)
+        a_code = 5.2   # code length unit = 1 AU; da/dt = -3 nu / (2 a)
+        rate = 3.0 * nu / (2.0 * a_code) * units.years_to_code(1.0)
+        row_axes[0].plot(t_line, np.sqrt(np.maximum(a_code**2 - 3.0 * nu * units.years_to_code(1.0) * t_line, 0.0)),
+                         "k:", lw=1, label=f"type II, 3 nu0/(2a) = {rate * 1e3:.3f} AU/kyr")
+        row_axes[0].set(ylabel=f"{branch}: a [AU]")
+        row_axes[1].set(ylabel="accreted / disc at release")
+        row_axes[2].set(ylabel="disc left / at release")
+        row_axes[3].set(ylabel="CPU h of the branch")
+        row_axes[0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t since release [yr]")
+    fig.savefig(args.file, dpi=110)
+    print(f"plot: {args.file}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -190,10 +235,12 @@ def main():
     r.add_argument("--name", default="")
     t = sub.add_parser("table")
     t.add_argument("--at", default="1000,3000,5000")
-    for p in (r, t):
+    pl = sub.add_parser("plot")
+    pl.add_argument("file")
+    for p in (r, t, pl):
         p.add_argument("--out", default=str(OUT), help="the JSON-lines file")
     args = ap.parse_args()
-    run(args) if args.cmd == "run" else table(args)
+    {"run": run, "table": table, "plot": plot}[args.cmd](args)
 
 
 if __name__ == "__main__":
