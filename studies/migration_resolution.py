@@ -41,12 +41,32 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
 import study  # noqa: E402
+from sphcore.config import SCHEMES as config_schemes  # noqa: E402
+from sphcore.config import DEFAULTS, _defaults_tree  # noqa: E402
+
+
+def config_defaults():
+    return _defaults_tree(DEFAULTS)
 
 OUT = ROOT / "results" / "studies" / "migration_resolution.jsonl"
-SCHEMES = {
-    "mfm": {"scheme": "mfm", "viscosity": {"bulk": False, "xsph": False}},
-    "quiet": {},
-}
+SCHEMES = ("mfm", "quiet")   # --scheme: the MFM with its preset (open edges), or the profile's own (quiet)
+
+
+def rebase_scheme(cfg, scheme):
+    """The validated `cfg` on another scheme. The profile's runs are composed and validated with
+    their own scheme, which writes out its preset (sphcore.config.SCHEMES: edges, zones, terms);
+    a scheme changed afterwards must bring its preset in full and return the old preset's other
+    keys to their defaults, or the MFM would keep the default scheme's held annuli."""
+    old = cfg["scheme"]
+    defaults = config_defaults()
+    out = json.loads(json.dumps(cfg))
+    for section, keys in config_schemes[old].items():
+        for key in keys:
+            out[section][key] = defaults[section][key]
+    for section, keys in config_schemes[scheme].items():
+        out[section].update(keys)
+    out["scheme"] = scheme
+    return out
 
 
 def configs(n, scheme):
@@ -56,12 +76,12 @@ def configs(n, scheme):
     runs = study.Study(config, ROOT).compose(validate)
     quiet = {"map_times": [], "progress_every": 1e9, "checkpoint_every": 1e9}
     relax = study.deep_merge(runs.run_config("migration_relax")["cfg"], {"disc": {"n_particles": n}})
-    relax = study.deep_merge(relax, SCHEMES[scheme])
+    relax = rebase_scheme(relax, scheme) if scheme != relax["scheme"] else relax
     relax["output"] = {**relax["output"], **quiet}
     branches = {}
     for branch, accretion in (("fixed", "fixed"), ("growing", "growing"), ("none", "none")):
         cfg = study.deep_merge(runs.run_config("migration_fixed")["cfg"], {"disc": {"n_particles": n}})
-        cfg = study.deep_merge(cfg, SCHEMES[scheme])
+        cfg = rebase_scheme(cfg, scheme) if scheme != cfg["scheme"] else cfg
         cfg["planets"] = [{**cfg["planets"][0], "accretion": accretion}]
         cfg["output"] = {**cfg["output"], **quiet}
         branches[branch] = cfg
