@@ -2,13 +2,15 @@
 pinned to its own core, started together, repeated.
 
     python benchmarks/side_by_side.py TREE_A TREE_B [--input benchmarks/inputs/gap16k.yaml]
-                                      [--cycles 150] [--repeats 3]
+                                      [--input-b INPUT] [--cycles 150] [--repeats 3]
 
 Each TREE is a checkout of this repository (e.g. `git worktree add --detach ../rev 6e564f8`).
 Every repeat starts one worker per tree (`PYTHONPATH=TREE`, its own `NUMBA_CACHE_DIR`
 TREE/.numba_cache, `NUMBA_NUM_THREADS=1`, pinned to core 0 and 1), which builds the run of
 --input, makes one untimed step (the compilation), then --cycles timed steps (cycles with
-individual steps) and reports its CPU seconds. Prints each repeat's CPU seconds, the ratio
+individual steps) and reports its CPU seconds; --input-b gives TREE_B its own input (a setting
+that TREE_A does not know, e.g. benchmarks/inputs/gap56k_mfm_f32.yaml against
+gap56k_mfm.yaml). Prints each repeat's CPU seconds, the ratio
 B / A and whether the particle states (in particle-id order) are bitwise the same, then the
 median ratio. Equal cycles are equal work only for trees with the same timestep sequence (a
 change that keeps the state bitwise); trees that choose other cycles (e.g. `fe1ceec`, before
@@ -60,6 +62,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("trees", nargs=2, help="the two checkouts to compare")
     ap.add_argument("--input", default="benchmarks/inputs/gap16k.yaml", help="the run input (YAML)")
+    ap.add_argument("--input-b", default=None, help="TREE_B's run input (default: --input)")
     ap.add_argument("--cycles", type=int, default=150, help="timed steps (cycles) per run")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--worker", nargs=2, metavar=("TREE", "OUT"), help=argparse.SUPPRESS)
@@ -68,11 +71,13 @@ def main():
     if a.worker:
         worker(a.worker[0], input_path, a.cycles, a.worker[1])
         return
+    inputs = [input_path, str(Path(a.input_b or a.input).resolve())]
     for tree in a.trees:
         if not (Path(tree) / "sphcore" / "simulation.py").is_file():
             ap.error(f"{tree}: no sphcore/simulation.py there")
-    if not Path(input_path).is_file():
-        ap.error(f"--input: no file {a.input}")
+    for path in inputs:
+        if not Path(path).is_file():
+            ap.error(f"no input file {path}")
     cores = sorted(os.sched_getaffinity(0))
     if len(cores) < 2:
         ap.error("needs two cores")
@@ -85,7 +90,7 @@ def main():
             out = tmp / f"state_{k}.npz"
             env = {**os.environ, "PYTHONPATH": tree, "NUMBA_CACHE_DIR": str(Path(tree) / ".numba_cache"),
                    "NUMBA_NUM_THREADS": "1"}
-            cmd = [sys.executable, __file__, *a.trees, "--input", input_path, "--cycles", str(a.cycles),
+            cmd = [sys.executable, __file__, *a.trees, "--input", inputs[k], "--cycles", str(a.cycles),
                    "--worker", tree, str(out)]
             core = cores[k]
             procs.append(subprocess.Popen(cmd, env=env, cwd=tmp, preexec_fn=lambda c=core: os.sched_setaffinity(0, {c})))
@@ -98,7 +103,7 @@ def main():
         print(f"repeat {r + 1}: {a.trees[0]} {cpu[0]:.2f} CPU s, {a.trees[1]} {cpu[1]:.2f} CPU s, "
               f"ratio {ratios[-1]:.3f}, states bitwise the same: {same_state(*outs)}", flush=True)
     print(f"median ratio {statistics.median(ratios):.3f} over {a.repeats} repeats of {a.cycles} cycles "
-          f"({Path(a.input).name}; 1-minute load {os.getloadavg()[0]:.2f})")
+          f"({' / '.join(dict.fromkeys(Path(p).name for p in inputs))}; 1-minute load {os.getloadavg()[0]:.2f})")
 
 
 if __name__ == "__main__":

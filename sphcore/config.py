@@ -109,8 +109,9 @@ DEFAULTS = {
         "pair_precision": (("float32", "float64"), str, "arithmetic of the SPH pair sums: float32 operands (positions "
                                                         "split in two floats) with per-run float32 sums and float64 row "
                                                         "sums, 1.4x faster per step, the same accuracy as float64 "
-                                                        "(docs/performance.md); the state stays float64. The MFM "
-                                                        "passes are float64"),
+                                                        "(docs/performance.md); the state stays float64. With "
+                                                        "mfm.enabled: float64 (the density pass; the MFM passes "
+                                                        "have mfm.pair_precision)"),
     },
     "mfm": {
         "enabled": (False, bool, "meshless finite-mass Godunov hydrodynamics (Hopkins 2015; sphcore/mfm) in place of "
@@ -130,6 +131,11 @@ DEFAULTS = {
                                                       "edge (disc.inner_edge zero_torque, outflow): projected on the "
                                                       "pair's separation (central: their pressure exerts no torque "
                                                       "across the edge either) or as mfm.faces"),
+        "pair_precision": (("float64", "float32"), str, "arithmetic of the MFM pair sums: float64, or float32 operands "
+                                                        "(positions split in two floats, the velocity jump and HLLC in "
+                                                        "a Galilean-invariant form) with per-run float32 sums and "
+                                                        "float64 row sums, as sph.pair_precision (docs/performance.md); "
+                                                        "the per-particle work and the state stay float64"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {
@@ -307,8 +313,9 @@ def _check_physics(cfg):
                 raise ConfigError(f"{field}: an SPH term, not used with mfm.enabled (the MFM fluxes replace the SPH "
                                   f"force terms): turn it off")
         if cfg["sph"]["pair_precision"] != "float64":
-            raise ConfigError("sph.pair_precision: the MFM passes compute in float64; set it to float64 with "
-                              "mfm.enabled (scheme: mfm does)")
+            raise ConfigError("sph.pair_precision: the MFM scheme's density pass computes in float64; set it to "
+                              "float64 with mfm.enabled (scheme: mfm does; the MFM passes' precision is "
+                              "mfm.pair_precision)")
         if cfg["mfm"]["slope_beta"] < 1.0:
             raise ConfigError(f"mfm.slope_beta: must be >= 1, got {cfg['mfm']['slope_beta']}")
         _positive(cfg, "mfm.pair_overshoot", allow_zero=True)

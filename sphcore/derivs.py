@@ -189,7 +189,7 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if params.mfm is not None:   # the MFM scheme family in place of the SPH gradient and force passes
         return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows,
                        need, nb, *_mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own,
-                                             rows if force_rows is None else force_rows, need, nb))
+                                             rows if force_rows is None else force_rows, need, nb, read))
     want_gradient = needs_velocity_gradient(visc)
     cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
@@ -235,10 +235,11 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
                    nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read)
 
 
-def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_rows, need, nb):
+def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_rows, need, nb, read):
     """The hydrodynamic terms of the MFM scheme (`mfm.hydro.mfm_hydro`) in the order of `_finish`'s
     arguments: continuity rate -Sigma div (summation density: used only by the predictions of
-    the integrators), no XSPH, no IAD matrices."""
+    the integrators), no XSPH, no IAD matrices. read: the leaves the pair sums read (the float32
+    operands' copies, mfm.pair_precision: float32)."""
     x, y, m, h = gas.x, gas.y, gas.m, gas.h
     n = x.size
     cs, pressure = isothermal(x, y, bodies.x[0], bodies.y[0], params.cs2_coeff, sigma,
@@ -248,7 +249,7 @@ def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_r
     if params.edges is not None and params.edges.stress_mask:
         stress_w = stress_weights(gas, params.edges, ws.array("stress_w", n))
     div, n_nb, tau, gradv, vsig = mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer,
-                                            ax, ay, stress_w)
+                                            ax, ay, stress_w, read)
     dsigma = np.multiply(sigma, div, out=into("dsigma"))
     np.negative(dsigma, out=dsigma)
     if own is not None:   # the held rows' continuity rate: 0

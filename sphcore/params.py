@@ -222,7 +222,8 @@ class RunParams:
                    equilibrium_start=c["disc"]["equilibrium_start"] if c["setup"] == "disc" else "none",
                    mfm=MfmParams(slope_beta=c["mfm"]["slope_beta"], pair_overshoot=c["mfm"]["pair_overshoot"],
                                  exact=c["mfm"]["riemann"] == "exact", central=c["mfm"]["faces"] == "central",
-                                 edge_central=c["mfm"]["edge_faces"] == "central")
+                                 edge_central=c["mfm"]["edge_faces"] == "central",
+                                 single=c["mfm"]["pair_precision"] == "float32")
                    if c["mfm"]["enabled"] else None,
                    indirect=c["gravity"]["indirect"], edges=edges_from_config(c))
 

@@ -25,9 +25,11 @@ Runs 1 and 2 end in bitwise the same state (every particle array and body), and 
 2's (tests/test_restart.py's claim, across a cold cache). numba's cache log (NUMBA_DEBUG_CACHE)
 shows that each process compiled (1, 3) or loaded (2) the passes, so that a comparison cannot
 pass by both sides compiling. The runs: 300 particles in the figures gap group's setting (and
-the same on the default scheme), individual steps, to 0.4 orbit (17 cycles). Cost, on one core
+the same on the default scheme, and with the float32 MFM passes, runs 1 and 2), individual
+steps, to 0.4 orbit (17 cycles). Cost, on one core
 with the other busy: 25-40 s of wall time, the MFM test 16-29 s (two compilations of the
-passes), the SPH one 9-13 s."""
+passes), the SPH one 9-13 s; on 2 cores shared with three other runs (load 5-6) 186 s, 82 s
+and the float32 MFM test 90 s (one compilation)."""
 import hashlib
 import json
 import os
@@ -59,13 +61,18 @@ T = 0.4
 # or loaded as measured, not by construction (the second optimisation happens to leave their
 # arithmetic as it was)
 USER_SPH = {**USER, "name": "cache_bits_sph", "scheme": "paper", "viscosity": {}}
+# the MFM setting with the float32 pair passes (mfm.pair_precision: float32, `sphcore/mfm/single.py`),
+# IEEE but for their running sums as the float64 ones
+USER_MFM32 = {**USER, "name": "cache_bits_mfm32", "mfm": {"pair_precision": "float32"}}
 
 # the compiled passes the test is about, by the names of their cache files (compiled by the cold
 # processes, loaded by the warm one), and the source files whose cache entries a cold process
 # must not find
 KERNELS = {"mfm": ("passes._mfm_gradient-", "passes._mfm_force-", "passes._leaf_density-"),
-           "sph": ("passes._leaf_density-", "passes._leaf_gradient-", "passes._leaf_force-")}
-COLD_SOURCES = ("sphcore/mfm/passes.py", "sphcore/mfm/hydro.py", "sphcore/mfm/riemann.py", "sphcore/sph/passes.py")
+           "sph": ("passes._leaf_density-", "passes._leaf_gradient-", "passes._leaf_force-"),
+           "mfm32": ("single._mfm_gradient32-", "single._mfm_force32-", "passes._leaf_density-")}
+COLD_SOURCES = ("sphcore/mfm/passes.py", "sphcore/mfm/hydro.py", "sphcore/mfm/riemann.py", "sphcore/mfm/single.py",
+                "sphcore/sph/passes.py")
 
 
 def _shared_cache():
@@ -163,6 +170,10 @@ def test_default_scheme_compiled_and_loaded_give_the_same_bits(tmp_path):
     compiled_then_loaded(tmp_path, "sph")
 
 
+def test_mfm_float32_compiled_and_loaded_give_the_same_bits(tmp_path):
+    compiled_then_loaded(tmp_path, "mfm32")
+
+
 def _save(sim, path):
     arrays = {f"gas_{k}": np.asarray(v) for k, v in sim.gas.arrays()}
     arrays.update({f"body_{k}": np.asarray(v) for k, v in sim.bodies.arrays()})
@@ -171,13 +182,14 @@ def _save(sim, path):
 
 def main(argv):
     """Worker: `SCHEME run OUT_DIR STATE` (the run to T from the configuration) or `SCHEME resume
-    FILE OUT_DIR STATE` (continued from a restart file to T), SCHEME mfm (USER) or sph (USER_SPH);
+    FILE OUT_DIR STATE` (continued from a restart file to T), SCHEME mfm (USER), sph (USER_SPH) or
+    mfm32 (USER_MFM32);
     prints the step count and the times of the restart files in OUT_DIR."""
     from sphcore import io
     from sphcore.config import validate
     from sphcore.simulation import Simulation
     quiet = {"log": lambda msg: None}
-    user = USER if argv[0] == "mfm" else USER_SPH
+    user = {"mfm": USER, "sph": USER_SPH, "mfm32": USER_MFM32}[argv[0]]
     if argv[1] == "run":
         out, state = argv[2:]
         sim = Simulation.from_config(validate(user), **quiet)

@@ -61,42 +61,50 @@ N_LIM = 3       # limiter rows: Sigma, vx, vy
 N_SCRATCH = N_GRAD + 4   # rows of the force pass's per-particle scratch (`mfm_force`)
 
 
+_FLOATS = {types.float64: ir.DoubleType(), types.float32: ir.FloatType()}   # the pair precisions
+
+
 @intrinsic
 def sum_add(typingctx, s, x):
-    """s + x (float64) as a term of a running sum, s = sum_add(s, x): an fadd with LLVM's
-    `reassoc` flag alone (module docstring), which the loop vectoriser may split into partial
-    sums and no other pass may regroup."""
-    if s == x == types.float64:
+    """s + x (float64, or float32 in the float32 passes of `single.py`) as a term of a running
+    sum, s = sum_add(s, x): an fadd with LLVM's `reassoc` flag alone (module docstring), which
+    the loop vectoriser may split into partial sums and no other pass may regroup."""
+    if s == x and s in _FLOATS:
         def codegen(context, builder, signature, args):
             return builder.fadd(args[0], args[1], flags=("reassoc",))
-        return types.float64(s, x), codegen
+        return s(s, x), codegen
     return None
 
 
-def _fmuladd(flags):
-    """The code of llvm.fmuladd.f64(a, b, c) = a * b + c with the fast-math `flags`."""
+def _fmuladd(flags, ty):
+    """The code of llvm.fmuladd(a, b, c) = a * b + c of the numba float type ty with the
+    fast-math `flags`."""
+    d = _FLOATS[ty]
+    name = "llvm.fmuladd.f64" if ty == types.float64 else "llvm.fmuladd.f32"
+
     def codegen(context, builder, signature, args):
-        d = ir.DoubleType()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, (d, d, d)), "llvm.fmuladd.f64")
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, (d, d, d)), name)
         return builder.call(fn, list(args), fastmath=flags)
     return codegen
 
 
 @intrinsic
 def fmadd(typingctx, a, b, c):
-    """a * b + c (float64) in one rounding where the CPU has FMA, two elsewhere (llvm.fmuladd:
-    the code generator decides, per CPU, not the optimisation of the code around it)."""
-    if a == b == c == types.float64:
-        return types.float64(a, b, c), _fmuladd(())
+    """a * b + c (float64, or float32) in one rounding where the CPU has FMA, two elsewhere
+    (llvm.fmuladd: the code generator decides, per CPU, not the optimisation of the code around
+    it)."""
+    if a == b == c and a in _FLOATS:
+        return a(a, b, c), _fmuladd((), a)
     return None
 
 
 @intrinsic
 def sum_fma(typingctx, a, b, s):
-    """s + a * b (float64) as a term of a running sum, s = sum_fma(a, b, s): `fmadd` with the
-    `reassoc` flag alone (`sum_add`), which the loop vectoriser may split into partial sums."""
-    if a == b == s == types.float64:
-        return types.float64(a, b, s), _fmuladd(("reassoc",))
+    """s + a * b (float64, or float32) as a term of a running sum, s = sum_fma(a, b, s): `fmadd`
+    with the `reassoc` flag alone (`sum_add`), which the loop vectoriser may split into partial
+    sums."""
+    if a == b == s and a in _FLOATS:
+        return a(a, b, s), _fmuladd(("reassoc",), a)
     return None
 
 
