@@ -15,7 +15,7 @@ from sphcore.config import ConfigError, validate
 from sphcore.mfm.hydro import stress
 from sphcore.mfm.passes import mfm_force, mfm_gradient
 from sphcore.mfm.riemann import hllc_star
-from sphcore.mfm.single import hllc_jump, mfm_force32, mfm_gradient32
+from sphcore.mfm.single import hllc_jump, mfm_force32, mfm_gradient32, operands
 from sphcore.params import RunParams
 from sphcore.simulation import Simulation
 from sphcore.sph import leafpass, passes, single
@@ -101,6 +101,23 @@ def test_float32_passes_match_float64_and_conserve_momentum():
         for r, bound in ((a, 1e-14), (b, 2e-8)):
             scale = np.sum(m * np.hypot(r["ax"], r["ay"]))
             assert abs(np.sum(m * r["ax"])) < bound * scale and abs(np.sum(m * r["ay"])) < bound * scale, options
+
+
+def test_operands_are_the_sph_copies():
+    """`single.operands` (one copy kernel for the MFM passes) gives the bits of `sph.single`'s
+    split positions and float32 copies, for every leaf and for the leaves read only."""
+    x, y, vx, vy, m, h = _particles()
+    sigma = 1.0 + 0.1 * x
+    ws = Workspace()
+    mine = operands(ws, None, x, y, vx, vy, sigma, h)
+    hx, hy, lo = single.positions(ws, x, y)
+    theirs = (hx, hy, lo) + tuple(single.single(ws, k, a) for k, a in (("vx", vx), ("vy", vy), ("s", sigma), ("h", h)))
+    assert all(a.dtype == np.float32 and np.array_equal(a, b) for a, b in zip(mine, theirs))
+    read = np.zeros((x.size + 15) // 16, dtype=np.uint8)
+    read[::3] = 1
+    part = operands(Workspace(), read, x, y, vx, vy, sigma, h)
+    rows = np.repeat(read, 16)[:x.size] == 1
+    assert all(np.array_equal(a[..., rows], b[..., rows]) for a, b in zip(part, theirs))
 
 
 def _run(precision, steps):

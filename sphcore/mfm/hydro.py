@@ -4,10 +4,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..sph import single as operands32
 from ..sph.leafpass import every_row
 from .passes import N_GRAD, N_LIM, N_SCRATCH, mfm_force, mfm_gradient
-from .single import N_SCRATCH32, mfm_force32, mfm_gradient32
+from .single import N_SCRATCH32, mfm_force32, mfm_gradient32, operands
 
 
 @dataclass(frozen=True)
@@ -40,21 +39,13 @@ def stress(grad, nu, sigma, out):
     return out
 
 
-def pair_operands(ws, read, x, y, vx, vy, sigma, h):
-    """The float32 operands of the pair passes (`sph.single.Operands`, for the leaves read; None:
-    every leaf): (x, y, lo, vx, vy, sigma, h)."""
-    op = operands32.Operands(True, ws, read)
-    px, py, lo = op.positions(x, y)
-    return px, py, lo, op("vx", vx), op("vy", vy), op("sigma", sigma), op("h", h)
-
-
 def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, timer, ax, ay, stress_w=None,
               read=None):
     """The gradient pass (rows `need`, None: all), the stress and the force pass (rows
     `force_rows`) into ax, ay; stress_w: the per-particle weights of the viscous flux
     (`passes.mfm_force`; None: all 1). With params.mfm.single the float32 passes (`single.py`)
-    on float32 copies of the operands of the leaves `read` (`sph.single.read_leaves`; None:
-    every leaf). Returns (div, n_nb, tau (n, 3) or (1, 3) zeros without shear, gradv (4, n) the
+    on float32 copies of the operands of the leaves `read` (`single.operands`,
+    `sph.single.read_leaves`; None: every leaf). Returns (div, n_nb, tau (n, 3) or (1, 3) zeros without shear, gradv (4, n) the
     unlimited velocity gradient, vsig)."""
     n = x.size
     mp = params.mfm
@@ -63,7 +54,7 @@ def mfm_hydro(params, x, y, vx, vy, m, sigma, h, cs, nb, need, force_rows, ws, t
              ws.array("mfm_grad", N_GRAD * n).reshape(N_GRAD, n), ws.array("mfm_alpha", N_LIM * n).reshape(N_LIM, n),
              ws.array("div", n), ws.array("n_nb", n, dtype=np.int32))
     if mp.single:
-        px, py, lo, pvx, pvy, psig, ph = timer("mfm_operands", pair_operands, ws, read, x, y, vx, vy, sigma, h)
+        px, py, lo, pvx, pvy, psig, ph = timer("mfm_operands", operands, ws, read, x, y, vx, vy, sigma, h)
         omega, binv, grad, alpha, div, n_nb = timer("mfm_gradient", mfm_gradient32, px, py, lo, pvx, pvy, psig, ph,
                                                     nb.runs, mp.slope_beta, every_row(need, n, ws), out=grads,
                                                     wendland=wendland)

@@ -19,18 +19,21 @@ arithmetic):
     from u_L and u_R themselves: a velocity of the disc (|v| ~ 20 c_s) would otherwise cancel in
     HLLC's Sigma_R u_R - Sigma_L u_L with float32's 6e-8 of |v|. The pairwise limiter of a
     component q (`passes.pair_limit`) is written relative to q_i: q_L - q_i = clamp(r_L, R),
-    q_R - q_i = dq - clamp(r_R, R), R = [min(0, dq) - d, max(0, dq) + d], d = overshoot |dq|,
-    dq = q_j - q_i, r_L (r_R) the reconstruction of i (j) to the face, so that
-    du = (dv - (clamp(r_L) + clamp(r_R))) . n;
+    q_R - q_i = dq - clamp(r_R, R), R = [min(0, dq) - e, max(0, dq) + e], e = overshoot |dq|,
+    dq = q_j - q_i, r_L = g_i . d / 2 and r_R = g_j . d / 2 (g the limited gradients; the face
+    is at +d/2 from i and -d/2 from j), so that du = (dv - (clamp(r_L) + clamp(r_R))) . n; the
+    exact solver (`mfm.riemann: exact`) runs in float64 on these float32 face states;
   - HLLC with the Davis speeds is then (`hllc_jump`)
         Sigma* = (Sigma_L + Sigma_R) (c + max(0, -du)) / (2 c + |du|),
     which `riemann.hllc_star` equals in exact arithmetic (S_L = min(u_L, u_R) - c,
     S_R = max(u_L, u_R) + c; it is Galilean invariant);
   - the face normal n is taken from (B_i + B_j) d before the kernel factor W_ij, whose square
-    (W ~ (2 - q)^3 near the support's edge) would leave float32's range.
+    (W ~ (2 - q)^3 near the support's edge) would leave float32's range;
   - each run of a row is summed over whole 16-wide vectors, and a run that ends at most
     MERGE_GAP particles before the next one's start is merged with it (`vector_span`); the
-    particles added lie outside the kernel's support and add exactly 0.
+    particles added lie outside the kernel's support and add exactly 0. VECTOR = 16 is the
+    float32 width of AVX-512 (the host this was measured on); on an AVX2 host (8 lanes) the
+    padding only adds zero pairs, and 8 would be the width to set.
 Each pair's flux stays bitwise antisymmetric (d, dv and the reconstructions change sign
 exactly, clamp(-z, -R) = -clamp(z, R), du and Sigma* are symmetric), so the pair fluxes cancel;
 the row sums of float32 runs conserve linear momentum to float32's round-off of each run's sum
@@ -93,15 +96,18 @@ def vector_span(runs, i, k, n):
     on: run k extended to a whole number of VECTOR particles (at most n - j0), merged with the
     runs after it that start at most MERGE_GAP particles beyond that end (and extended again).
     The particles added lie in halves that no flag of row i holds, outside the kernel's support
-    (W = 0: they add exactly 0 to every sum and maximum). Why: a run's sums are reduced across
-    the vector's lanes at its end, 17 reductions of 16 lanes in the gradient pass, and a run of
-    8 (mod 16) particles would leave 8 pairs to scalar code (runs are whole half leaves of 8)."""
+    (W = 0: they add exactly 0 to every sum and maximum): the runs of a row ascend, are whole
+    half leaves of 8 (but at the end of the arrays) and are separated by at least one unflagged
+    half (`leafpass.row_runs`), so the padding of 0 or 8 stays in that gap; a run that does not
+    start beyond the span is not merged (a guard: the table has none). Why: a run's sums are
+    reduced across the vector's lanes at its end, 17 reductions of 16 lanes in the gradient
+    pass, and a run of 8 (mod 16) particles would leave 8 pairs to scalar code."""
     j0, s1 = run_span(runs, i, k)
     end = j0 + s1
     k += 1
     while k < runs[i, 0]:
         a, b = run_span(runs, i, k)
-        if a > j0 + ((end - j0 + VECTOR - 1) & -VECTOR) + MERGE_GAP:
+        if a < end or a > j0 + ((end - j0 + VECTOR - 1) & -VECTOR) + MERGE_GAP:
             break
         end = a + b
         k += 1
@@ -119,6 +125,40 @@ def hllc_jump(s_sum, du, c):
     """Sigma* of the isothermal HLLC solver with the Davis speeds (`riemann.hllc_star`) from
     Sigma_L + Sigma_R = s_sum and du = u_R - u_L (module docstring)."""
     return s_sum * (c + max(-du, np.float32(0.0))) / (np.float32(2.0) * c + abs(du))
+
+
+@njit(parallel=True, cache=True)
+def copy_operands(x, y, vx, vy, sigma, h, leaves, hx, hy, lo, fvx, fvy, fsig, fh):
+    """The float32 operands of both passes in one kernel, for the leaves marked in leaves (uint8
+    per leaf of LEAF particles, `sph.single.read_leaves`; every leaf: `leafpass.every_leaf`):
+    hx, hy, lo the split positions (`sph.single.split_positions`), fvx, fvy, fsig, fh the
+    float32 copies of vx, vy, sigma, h (`sph.single.to_single`): the same values as those
+    kernels', in one pass instead of five."""
+    n = x.size
+    for leaf in prange(leaves.size):
+        if leaves[leaf] == 0:
+            continue
+        for k in range(leaf * LEAF, min(n, (leaf + 1) * LEAF)):
+            ax = np.float32(x[k])
+            ay = np.float32(y[k])
+            hx[k] = ax
+            hy[k] = ay
+            lo[0, k] = np.float32(x[k] - np.float64(ax))
+            lo[1, k] = np.float32(y[k] - np.float64(ay))
+            fvx[k] = np.float32(vx[k])
+            fvy[k] = np.float32(vy[k])
+            fsig[k] = np.float32(sigma[k])
+            fh[k] = np.float32(h[k])
+
+
+def operands(ws, read, x, y, vx, vy, sigma, h):
+    """(x, y, lo, vx, vy, sigma, h) for the float32 passes, in the workspace ws, for the leaves
+    read (None: every leaf; `copy_operands`)."""
+    n = x.size
+    f32 = [ws.array("mfm32_" + key, n, dtype=np.float32) for key in ("x", "y", "vx", "vy", "sigma", "h")]
+    lo = ws.array("mfm32_lo", 2 * n, dtype=np.float32).reshape(2, n)
+    copy_operands(x, y, vx, vy, sigma, h, every_leaf(read, n, ws, "mfm32_every"), f32[0], f32[1], lo, *f32[2:])
+    return f32[0], f32[1], lo, f32[2], f32[3], f32[4], f32[5]
 
 
 def mfm_gradient32(x, y, lo, vx, vy, sigma, h, runs, beta, active=None, out=None, wendland=None):
