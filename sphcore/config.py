@@ -506,6 +506,11 @@ def diff_physics(a: dict, b: dict, prefix=""):
     return out
 
 
+def default_tree() -> dict:
+    """The defaults of every field, before any scheme's preset (a fresh copy)."""
+    return _defaults_tree(DEFAULTS)
+
+
 def describe_defaults() -> str:
     """Markdown table of every field, its default and its comment (for the README)."""
     rows = ["| field | default | meaning |", "| --- | --- | --- |"]

@@ -42,11 +42,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
 import study  # noqa: E402
 from sphcore.config import SCHEMES as config_schemes  # noqa: E402
-from sphcore.config import DEFAULTS, _defaults_tree  # noqa: E402
-
-
-def config_defaults():
-    return _defaults_tree(DEFAULTS)
+from sphcore.config import default_tree  # noqa: E402
 
 OUT = ROOT / "results" / "studies" / "migration_resolution.jsonl"
 SCHEMES = ("mfm", "quiet")   # --scheme: the MFM with its preset (open edges), or the profile's own (quiet)
@@ -58,7 +54,7 @@ def rebase_scheme(cfg, scheme):
     a scheme changed afterwards must bring its preset in full and return the old preset's other
     keys to their defaults, or the MFM would keep the default scheme's held annuli."""
     old = cfg["scheme"]
-    defaults = config_defaults()
+    defaults = default_tree()
     out = json.loads(json.dumps(cfg))
     for section, keys in config_schemes[old].items():
         for key in keys:
