@@ -135,6 +135,48 @@ def slope_limit(grad_norm, dmax, dmin, r_face, beta):
     return max(lim, 0.0) / change
 
 
+@njit(inline="always", cache=True)
+def finish_gradient_row(i, om, sxx, sxy, syy, gs0, gs1, gx0, gx1, gy0, gy1, smax, smin, uxmax, uxmin,
+                        uymax, uymin, r2max, cnt, beta, omega, binv, grad, alpha, div, n_nb):
+    """Finish row i of the gradient pass from its sums (module docstring): B_i = S_i^{-1} / omega_i
+    (the isotropic 2 / tr S_i where S_i is nearly singular), the gradients of Sigma, v_x, v_y
+    (eq. 12), their limiters `slope_limit` from the signed neighbour extremes of q_j - q_i within
+    the pass (smax >= 0 >= smin, ...) and the face radius sqrt(r2max) / 2, div v = tr grad v and the
+    neighbour count. Shared by the float64 and the float32 passes; both hand it float64 values."""
+    det = sxx * syy - sxy * sxy
+    tr = sxx + syy
+    if det > 0.25e-3 * tr * tr:
+        ixx = syy / det
+        ixy = -sxy / det
+        iyy = sxx / det
+    else:
+        ixx = 2.0 / tr if tr > 0.0 else 0.0
+        ixy = 0.0
+        iyy = ixx
+    omega[i] = om
+    binv[0, i] = ixx / om
+    binv[1, i] = ixy / om
+    binv[2, i] = iyy / om
+    g0 = ixx * gs0 + ixy * gs1
+    g1 = ixy * gs0 + iyy * gs1
+    g2 = ixx * gx0 + ixy * gx1
+    g3 = ixy * gx0 + iyy * gx1
+    g4 = ixx * gy0 + ixy * gy1
+    g5 = ixy * gy0 + iyy * gy1
+    grad[0, i] = g0
+    grad[1, i] = g1
+    grad[2, i] = g2
+    grad[3, i] = g3
+    grad[4, i] = g4
+    grad[5, i] = g5
+    r_face = 0.5 * math.sqrt(r2max)
+    alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), smax, smin, r_face, beta)
+    alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), uxmax, uxmin, r_face, beta)
+    alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), uymax, uymin, r_face, beta)
+    div[i] = g2 + g5
+    n_nb[i] = cnt - 1
+
+
 def mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active=None, out=None, wendland=None):
     """Per row i: omega_i, B_i = S_i^{-1} / omega_i, the least-squares gradients of Sigma, v_x,
     v_y (module docstring), their slope limiters (`slope_limit` with beta), the divergence
@@ -225,38 +267,10 @@ def _mfm_gradient(x, y, vx, vy, sigma, h, runs, beta, active, out, wendland):
                 uymin = max(uymin, f64_bits(max(-duy, 0.0) if inside else 0.0))
                 r2max = max(r2max, f64_bits(r2 if inside else 0.0))
                 cnt += 1 if inside else 0
-        det = sxx * syy - sxy * sxy
-        tr = sxx + syy
-        if det > 0.25e-3 * tr * tr:
-            ixx = syy / det
-            ixy = -sxy / det
-            iyy = sxx / det
-        else:
-            ixx = 2.0 / tr if tr > 0.0 else 0.0
-            ixy = 0.0
-            iyy = ixx
-        omega[i] = om
-        binv[0, i] = ixx / om
-        binv[1, i] = ixy / om
-        binv[2, i] = iyy / om
-        g0 = ixx * gs0 + ixy * gs1
-        g1 = ixy * gs0 + iyy * gs1
-        g2 = ixx * gx0 + ixy * gx1
-        g3 = ixy * gx0 + iyy * gx1
-        g4 = ixx * gy0 + ixy * gy1
-        g5 = ixy * gy0 + iyy * gy1
-        grad[0, i] = g0
-        grad[1, i] = g1
-        grad[2, i] = g2
-        grad[3, i] = g3
-        grad[4, i] = g4
-        grad[5, i] = g5
-        r_face = 0.5 * math.sqrt(bits_f64(r2max))
-        alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), bits_f64(smax), -bits_f64(smin), r_face, beta)
-        alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), bits_f64(uxmax), -bits_f64(uxmin), r_face, beta)
-        alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), bits_f64(uymax), -bits_f64(uymin), r_face, beta)
-        div[i] = g2 + g5
-        n_nb[i] = cnt - 1
+        finish_gradient_row(i, om, sxx, sxy, syy, gs0, gs1, gx0, gx1, gy0, gy1,
+                            bits_f64(smax), -bits_f64(smin), bits_f64(uxmax), -bits_f64(uxmin),
+                            bits_f64(uymax), -bits_f64(uymin), bits_f64(r2max), cnt, beta,
+                            omega, binv, grad, alpha, div, n_nb)
     return omega, binv, grad, alpha, div, n_nb
 
 

@@ -49,7 +49,7 @@ from numba.extending import intrinsic
 from ..sph.kernels import SIGMA_2D, SIGMA_WC4, w_c4_shape
 from ..sph.leafpass import every_leaf, every_row, run_span
 from ..sph.neighbours import LEAF
-from .passes import N_GRAD, N_LIM, fmadd, slope_limit, sum_add, sum_fma
+from .passes import N_GRAD, N_LIM, finish_gradient_row, fmadd, sum_add, sum_fma
 from .riemann import isothermal_star
 
 # rows of the float32 force pass's per-particle scratch: half the limited gradients (N_GRAD),
@@ -269,41 +269,11 @@ def _mfm_gradient32(x, y, lo, vx, vy, sigma, h, runs, beta, active, out, wendlan
             gx1 += r_gx1
             gy0 += r_gy0
             gy1 += r_gy1
-        det = sxx * syy - sxy * sxy
-        tr = sxx + syy
-        if det > 0.25e-3 * tr * tr:
-            ixx = syy / det
-            ixy = -sxy / det
-            iyy = sxx / det
-        else:
-            ixx = 2.0 / tr if tr > 0.0 else 0.0
-            ixy = 0.0
-            iyy = ixx
-        omega[i] = om
-        binv[0, i] = ixx / om
-        binv[1, i] = ixy / om
-        binv[2, i] = iyy / om
-        g0 = ixx * gs0 + ixy * gs1
-        g1 = ixy * gs0 + iyy * gs1
-        g2 = ixx * gx0 + ixy * gx1
-        g3 = ixy * gx0 + iyy * gx1
-        g4 = ixx * gy0 + ixy * gy1
-        g5 = ixy * gy0 + iyy * gy1
-        grad[0, i] = g0
-        grad[1, i] = g1
-        grad[2, i] = g2
-        grad[3, i] = g3
-        grad[4, i] = g4
-        grad[5, i] = g5
-        r_face = 0.5 * math.sqrt(np.float64(bits_f32(r2max)))
-        alpha[0, i] = slope_limit(math.sqrt(g0 * g0 + g1 * g1), np.float64(bits_f32(smax)),
-                                  -np.float64(bits_f32(smin)), r_face, beta)
-        alpha[1, i] = slope_limit(math.sqrt(g2 * g2 + g3 * g3), np.float64(bits_f32(uxmax)),
-                                  -np.float64(bits_f32(uxmin)), r_face, beta)
-        alpha[2, i] = slope_limit(math.sqrt(g4 * g4 + g5 * g5), np.float64(bits_f32(uymax)),
-                                  -np.float64(bits_f32(uymin)), r_face, beta)
-        div[i] = g2 + g5
-        n_nb[i] = cnt - 1
+        finish_gradient_row(i, om, sxx, sxy, syy, gs0, gs1, gx0, gx1, gy0, gy1,
+                            np.float64(bits_f32(smax)), -np.float64(bits_f32(smin)),
+                            np.float64(bits_f32(uxmax)), -np.float64(bits_f32(uxmin)),
+                            np.float64(bits_f32(uymax)), -np.float64(bits_f32(uymin)),
+                            np.float64(bits_f32(r2max)), cnt, beta, omega, binv, grad, alpha, div, n_nb)
     return omega, binv, grad, alpha, div, n_nb
 
 
