@@ -26,7 +26,8 @@ DEFAULTS = {
     "name": ("run", str, "run name, used for output files"),
     "scheme": (("quiet", "paper", "mfm"), str, "preset of the method switches (SCHEMES) under the file's own "
                                                "values: quiet (the default), paper (the paper's exact scheme) or mfm "
-                                               "(quiet's disc edges with the meshless finite-mass hydrodynamics)"),
+                                               "(the meshless finite-mass hydrodynamics with open outflow edges and "
+                                               "mean-target damping zones 1 AU wide)"),
     "setup": (("disc", "ring"), str, "initial condition: protoplanetary disc or viscous ring"),
     "star_mass": (1.0, float, "central star mass [Msun]"),
     "disc": {
@@ -97,7 +98,7 @@ DEFAULTS = {
     },
     "sph": {
         "n_neighbours": (100, int, "target number of neighbours inside 2h"),
-        "density": (("summation", "continuity"), str, "Sigma = sum_j m_j W_ij, or integrate dSigma/dt (see README)"),
+        "density": (("summation", "continuity"), str, "Sigma = sum_j m_j W_ij, or integrate dSigma/dt (docs/physics.md)"),
         "h_max": (1.0, float, "cap on the smoothing length [AU] (isolated particles)"),
         "kernel": (("m4", "wendland_c4"), str, "SPH kernel, support 2h: cubic B-spline (the paper's) or Wendland C4 "
                                                "(C4 at 1.49 N_nb has M4's resolution at N_nb)"),
@@ -152,7 +153,7 @@ DEFAULTS = {
         "safety": (1.0, float, "safety factor multiplying all three limits"),
         "body_steps_per_orbit": (500, int, "minimum steps per orbit of the innermost free body"),
         "dt_floor": (1.0e-9, float, "a timestep below this [yr] stops the run"),
-        "individual": (False, bool, "individual power-of-two timesteps (README); false: one global step"),
+        "individual": (False, bool, "individual power-of-two timesteps (docs/performance.md); false: one global step"),
         "max_levels": (8, int, "individual steps: rungs below the longest step at a synchronisation point"),
     },
     "output": {
