@@ -120,6 +120,22 @@ def test_gap_width():
     assert vd.gap_width(r + [8.0, 9.0], [0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0]) == pytest.approx(1.0)
 
 
+def test_gap_width_at_edges():
+    r = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+    edges = vd.gap_width_at_edges
+    # edge peaks of 1: the same crossings as gap_width at 0.5 (4 and 6 AU)
+    assert edges(r, [1.0, 1.0, 0.5, 0.0, 0.5, 1.0, 1.0], 5.0) == pytest.approx(2.0)
+    # the disc inside the gap drained to 0.4 of its start: gap_width at 0.5 runs to the inner end,
+    # the edge-relative width halves the inner peak: crossing of 0.2 between 4 (0.3) and 5 AU (0.0)
+    drained = [0.4, 0.4, 0.3, 0.0, 0.5, 1.0, 1.0]
+    assert vd.gap_width(r, drained, 5.0) == pytest.approx(4.0)
+    assert edges(r, drained, 5.0) == pytest.approx(6.0 - (4.0 + 1.0 / 3.0))
+    # each side its own peak, within `reach` of r0 only (the 3.0 at 2 AU is outside reach 2)
+    assert edges(r, [3.0, 1.0, 0.5, 0.0, 0.5, 1.0, 1.0], 5.0, reach=2.0) == pytest.approx(2.0)
+    assert edges(r, [1.0, 1.0, 0.9, 0.8, 0.9, 1.0, 1.0], 5.0) == 0.0          # no gap at 5 AU
+    assert math.isnan(edges(r, [NAN] * 4 + [1.0] * 3, 5.0))                  # no inner side
+
+
 def test_capture_time_allows_no_excursion():
     t, ratio = _capture_series(7500.0, 30000.0)
     assert vd.capture_time(t, ratio) == 7500.0

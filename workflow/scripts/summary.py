@@ -173,17 +173,22 @@ def nu_sweep(out, D, P):
     # Fig. 3: the nu sweep at the last common time of its runs
     nu = {f: D[run] for run, f in zip(P.nu_runs, P.nu_factors)}
     t_common = min(t_prof_end(ds) for ds in nu.values())
-    widths = {}
+    widths, widths_sigma0 = {}, {}
     for f, ds in nu.items():
         i = nearest_time(ds["time_profile_orbits"].values, t_common)
         s = plotlib.profile(ds).values
         with np.errstate(divide="ignore", invalid="ignore"):
             q = np.where(s[0] > 0, s[i] / s[0], np.nan)
-        widths[f] = vd.gap_width(ds["r"].values.tolist(), q.tolist(), 5.2, 0.5)
+        widths[f] = vd.gap_width_at_edges(ds["r"].values.tolist(), q.tolist(), 5.2)
+        widths_sigma0[f] = vd.gap_width(ds["r"].values.tolist(), q.tolist(), 5.2, 0.5)
     out.band("gap_width", vd.gap_width_spread(widths, t_common), ",".join(P.nu_runs),
-             f"{sigma0_note(nu.values())}; width = radial extent of the contiguous bins around 5.2 AU with "
-             "Sigma/Sigma_0 < 0.5, edges where Sigma/Sigma_0 crosses 0.5 (linear between bin centres), "
-             "on Fig. 3's profile at the last common profile time of the three runs")
+             f"{sigma0_note(nu.values())}; width between the radii where Sigma/Sigma_0 rises to half its "
+             "largest value within 3 AU on that side of 5.2 AU (linear between bin centres), on Fig. 3's "
+             "profile at the last common profile time of the three runs")
+    out.row("gap width where Sigma/Sigma_0 < 0.5 (an open disc drains as a whole with nu)",
+            "higher nu: slightly lower profile overall",
+            "; ".join(f"{f} nu0: {g(w)} AU" for f, w in widths_sigma0.items()) + f" at {g(t_common, 4)} orbits",
+            ",".join(P.nu_runs), "edges where Sigma/Sigma_0 crosses 0.5 around 5.2 AU")
     t_common_rec = min(t_rec_end(ds) for ds in nu.values())
     lost = {}
     for f, ds in nu.items():

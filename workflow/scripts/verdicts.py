@@ -35,7 +35,7 @@ BANDS = {
                   "<= 0.05", "< 0.01 (more than two orders of magnitude)"),
     "outer_disc": ("2", "Sigma/Sigma_0 averaged over 7-9 AU after 100 orbits (the outer disc is still there)",
                    ">= 0.5", "outer disc kept"),
-    "gap_width": ("3", "gap width where Sigma/Sigma_0 < 0.5, nu0 vs 2 nu0 vs 4 nu0",
+    "gap_width": ("3", "gap width at half the edge peaks, nu0 vs 2 nu0 vs 4 nu0",
                   "within 25 % of each other: (max - min)/max <= 0.25", "gap width depends only weakly on nu"),
     "inner_loss": ("3", "mass lost through the inner boundary (fraction of the initial disc mass)",
                    "increases with nu (strictly, 1 < 2 < 4 nu0)", "increases with nu"),
@@ -128,6 +128,42 @@ def gap_width(r, q, r0=5.2, level=0.5):
     return edge(+1) - edge(-1)
 
 
+def gap_width_at_edges(r, q, r0=5.2, reach=3.0, frac=0.5):
+    """Radial extent [AU] of the gap around r0 measured against its own edges: on each side the
+    edge is where q first rises to `frac` of that side's peak, the largest q within `reach` AU of
+    r0 (inner: r0 - reach to r0, outer: r0 to r0 + reach). The level of the disc around the gap
+    sets the edges, so a disc whose inner part has drained as a whole (q < 0.5 of its start at
+    every radius inside the gap) still has a gap of the width its edges give; `gap_width` at 0.5
+    would run to the inner boundary there.
+
+    r, q as in `gap_width`. nan if a side has no finite value, 0 if q at the bin nearest r0 is
+    not below frac of both peaks (no gap)."""
+    r, q = [float(v) for v in r], [float(v) for v in q]
+    if not r:
+        return float("nan")
+    j = min(range(len(r)), key=lambda i: abs(r[i] - r0))
+    peaks = []
+    for lo, hi in ((r0 - reach, r0), (r0, r0 + reach)):
+        side = [v for x, v in zip(r, q) if lo <= x <= hi and math.isfinite(v)]
+        if not side:
+            return float("nan")
+        peaks.append(max(side))
+    edges = []
+    for step, peak in ((-1, peaks[0]), (+1, peaks[1])):
+        level = frac * peak
+        if not (math.isfinite(q[j]) and q[j] < level):
+            return 0.0
+        i = j
+        while 0 <= i + step < len(r) and math.isfinite(q[i + step]) and q[i + step] < level:
+            i += step
+        k = i + step
+        if not 0 <= k < len(r) or not math.isfinite(q[k]):
+            edges.append(r[i])
+        else:
+            edges.append(r[i] + (level - q[i]) / (q[k] - q[i]) * (r[k] - r[i]))
+    return edges[1] - edges[0]
+
+
 def capture_time(t, ratio, lo=1.95, hi=2.05, hold=5000.0):
     """First record time at which `ratio` enters [lo, hi] and then stays inside on every record
     (no excursion allowed) for at least `hold` (same units as t), the run reaching t + hold.
@@ -172,7 +208,7 @@ def gap_width_spread(widths, t):
         return Verdict(FAIL, f"{text} (not measurable)")
     hi, lo = max(vals), min(vals)
     if hi <= 0:
-        return Verdict(FAIL, f"{text}: no gap below 0.5 at 5.2 AU")
+        return Verdict(FAIL, f"{text}: no gap at 5.2 AU")
     spread = (hi - lo) / hi
     return Verdict(PASS if spread <= 0.25 else FAIL, f"{text}: (max-min)/max = {g(spread)}")
 
