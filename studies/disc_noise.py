@@ -48,6 +48,7 @@ VARIANTS = {
 def config(n, change):
     cfg = {
         "name": "disc_noise",
+        "scheme": "paper",   # the study is of the paper's scheme (the default, quiet, holds its edges)
         "disc": {"n_particles": n, "r_in": 2.0, "r_out": 10.0, "mass": 0.005,
                  "boundary_in": 1.0, "boundary_out": 20.0, "pressure_corrected": True},
         "sph": {"n_neighbours": 100},
