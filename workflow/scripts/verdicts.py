@@ -100,6 +100,22 @@ def _judge(ok, measured, *values):
     return Verdict(PASS if ok(*values) else FAIL, measured)
 
 
+def _gap_edge(r, q, j, step, level):
+    """The radius where q first rises to `level` walking from bin j in direction step (-1 in,
+    +1 out) over the contiguous bins with finite q < level, linearly interpolated between the
+    last bin inside and the first outside (the last bin inside if the walk reaches the end of
+    the profile or a nan). None if q at bin j is not below level."""
+    if not (math.isfinite(q[j]) and q[j] < level):
+        return None
+    i = j
+    while 0 <= i + step < len(r) and math.isfinite(q[i + step]) and q[i + step] < level:
+        i += step
+    k = i + step
+    if not 0 <= k < len(r) or not math.isfinite(q[k]):
+        return r[i]
+    return r[i] + (level - q[i]) / (q[k] - q[i]) * (r[k] - r[i])
+
+
 def gap_width(r, q, r0=5.2, level=0.5):
     """Radial extent [AU] of the region around r0 where q = Sigma/Sigma_0 < level.
 
@@ -112,20 +128,10 @@ def gap_width(r, q, r0=5.2, level=0.5):
     if not r:
         return float("nan")
     j = min(range(len(r)), key=lambda i: abs(r[i] - r0))
-    inside = [math.isfinite(v) and v < level for v in q]
-    if not inside[j]:
+    inner = _gap_edge(r, q, j, -1, level)
+    if inner is None:
         return 0.0
-
-    def edge(step):
-        i = j
-        while 0 <= i + step < len(r) and inside[i + step]:
-            i += step
-        k = i + step
-        if not 0 <= k < len(r) or not math.isfinite(q[k]):
-            return r[i]
-        return r[i] + (level - q[i]) / (q[k] - q[i]) * (r[k] - r[i])
-
-    return edge(+1) - edge(-1)
+    return _gap_edge(r, q, j, +1, level) - inner
 
 
 def gap_width_at_edges(r, q, r0=5.2, reach=3.0, frac=0.5):
@@ -148,20 +154,10 @@ def gap_width_at_edges(r, q, r0=5.2, reach=3.0, frac=0.5):
         if not side:
             return float("nan")
         peaks.append(max(side))
-    edges = []
-    for step, peak in ((-1, peaks[0]), (+1, peaks[1])):
-        level = frac * peak
-        if not (math.isfinite(q[j]) and q[j] < level):
-            return 0.0
-        i = j
-        while 0 <= i + step < len(r) and math.isfinite(q[i + step]) and q[i + step] < level:
-            i += step
-        k = i + step
-        if not 0 <= k < len(r) or not math.isfinite(q[k]):
-            edges.append(r[i])
-        else:
-            edges.append(r[i] + (level - q[i]) / (q[k] - q[i]) * (r[k] - r[i]))
-    return edges[1] - edges[0]
+    inner, outer = (_gap_edge(r, q, j, step, frac * peak) for step, peak in ((-1, peaks[0]), (+1, peaks[1])))
+    if inner is None or outer is None:
+        return 0.0
+    return outer - inner
 
 
 def capture_time(t, ratio, lo=1.95, hi=2.05, hold=5000.0):
