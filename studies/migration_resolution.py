@@ -52,8 +52,11 @@ def rebase_scheme(cfg, scheme):
     """The validated `cfg` on another scheme. The profile's runs are composed and validated with
     their own scheme, which writes out its preset (sphcore.config.SCHEMES: edges, zones, terms);
     a scheme changed afterwards must bring its preset in full and return the old preset's other
-    keys to their defaults, or the MFM would keep the default scheme's held annuli."""
+    keys to their defaults, or the MFM would keep the default scheme's held annuli. The same
+    scheme: `cfg` itself (its own values over its preset stay)."""
     old = cfg["scheme"]
+    if scheme == old:
+        return cfg
     defaults = default_tree()
     out = json.loads(json.dumps(cfg))
     for section, keys in config_schemes[old].items():
@@ -72,12 +75,12 @@ def configs(n, scheme):
     runs = study.Study(config, ROOT).compose(validate)
     quiet = {"map_times": [], "progress_every": 1e9, "checkpoint_every": 1e9}
     relax = study.deep_merge(runs.run_config("migration_relax")["cfg"], {"disc": {"n_particles": n}})
-    relax = rebase_scheme(relax, scheme) if scheme != relax["scheme"] else relax
+    relax = rebase_scheme(relax, scheme)
     relax["output"] = {**relax["output"], **quiet}
     branches = {}
     for branch, accretion in (("fixed", "fixed"), ("growing", "growing"), ("none", "none")):
         cfg = study.deep_merge(runs.run_config("migration_fixed")["cfg"], {"disc": {"n_particles": n}})
-        cfg = rebase_scheme(cfg, scheme) if scheme != cfg["scheme"] else cfg
+        cfg = rebase_scheme(cfg, scheme)
         cfg["planets"] = [{**cfg["planets"][0], "accretion": accretion}]
         cfg["output"] = {**cfg["output"], **quiet}
         branches[branch] = cfg

@@ -179,8 +179,9 @@ def nu_sweep(out, D, P):
         s = plotlib.profile(ds).values
         with np.errstate(divide="ignore", invalid="ignore"):
             q = np.where(s[0] > 0, s[i] / s[0], np.nan)
-        widths[f] = vd.gap_width_at_edges(ds["r"].values.tolist(), q.tolist(), 5.2)
-        widths_sigma0[f] = vd.gap_width(ds["r"].values.tolist(), q.tolist(), 5.2, 0.5)
+        r, q = ds["r"].values.tolist(), q.tolist()
+        widths[f] = vd.gap_width_at_edges(r, q, 5.2)
+        widths_sigma0[f] = vd.gap_width(r, q, 5.2, 0.5)
     out.band("gap_width", vd.gap_width_spread(widths, t_common), ",".join(P.nu_runs),
              f"{sigma0_note(nu.values())}; width between the radii where Sigma/Sigma_0 rises to half its "
              "largest value within 3 AU on that side of 5.2 AU (linear between bin centres), on Fig. 3's "
