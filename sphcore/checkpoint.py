@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from . import io
+from .integrators.global_kdk import kick_torques
 from .physics import buffers
 from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
@@ -65,11 +66,16 @@ def to_dataset(sim) -> xr.Dataset:
         data["damping_r"] = ("damping_bin", sim.damping_table[0])
         data["damping_vphi"] = ("damping_bin", sim.damping_table[1])
     c = sim.counters
-    edge_ref = {} if sim.edge_reference is None else \
-        {"edge_reference_in": sim.edge_reference[0], "edge_reference_out": sim.edge_reference[1]}
-    attrs = {**edge_ref,
+    torques = kick_torques(sim.derivs, sim.gas, sim.bodies, params.feels_gas) if sim.lz_ledger is not None else None
+    extra = {} if torques is None else {"lz_kick_scheme": torques[0], "lz_kick_gravity": torques[1]}
+    if sim.edge_reference is not None:
+        extra.update(edge_reference_in=sim.edge_reference[0], edge_reference_out=sim.edge_reference[1])
+    attrs = {**extra,
         "t": sim.t, "t_offset": sim.t_offset, "step": sim.step_count, "dt_next": sim.dt_next,
-        "lost_inner": sim.ledger.lost_inner, "lost_outer": sim.ledger.lost_outer, "mass_initial": sim.mass_initial,
+        "lost_inner": sim.ledger.lost_inner, "lost_outer": sim.ledger.lost_outer,
+        "lz_held": sim.ledger.lz_held, "lz_damping": sim.ledger.lz_damping,
+        "lz_scheme": sim.ledger.lz_scheme, "lz_xsph": sim.ledger.lz_xsph,
+        "lz_gravity": sim.ledger.lz_gravity, "mass_initial": sim.mass_initial,
         "next_pid": sim.next_pid, "next_record": rec.next_record, "next_profile": rec.next_profile,
         "next_checkpoint": sim.next_checkpoint, "map_index": rec.map_index,
         "body_rung": getattr(sim.integrator, "body_rung", 0),
@@ -118,6 +124,11 @@ def restore(sim, ds, stored_cfg):
     a = ds.attrs
     sim.t, sim.t_offset, sim.step_count, sim.dt_next = float(a["t"]), float(a["t_offset"]), int(a["step"]), float(a["dt_next"])
     sim.ledger.lost_inner, sim.ledger.lost_outer = float(a["lost_inner"]), float(a["lost_outer"])
+    # the L_z booked by output.lz_budget (files written before it: 0)
+    for name in ("lz_held", "lz_damping", "lz_scheme", "lz_xsph", "lz_gravity"):
+        setattr(sim.ledger, name, float(a.get(name, 0.0)))
+    if "lz_kick_scheme" in a:   # the torques of the stored state, for the first kick (`global_kdk.book_kick`)
+        sim.ledger.kick_torques = (float(a["lz_kick_scheme"]), float(a["lz_kick_gravity"]))
     sim.mass_initial, sim.next_pid = float(a["mass_initial"]), int(a["next_pid"])
     for name in _COUNTERS:
         setattr(sim.counters, name, int(a.get(name, 0)))

@@ -168,6 +168,9 @@ DEFAULTS = {
         "map_times": ([], list, "times of Sigma maps (and particle snapshots) [time_unit]"),
         "map_pixels": (256, int, "pixels per side of the Sigma maps"),
         "progress_every": (10.0, float, "seconds of wall time between progress lines"),
+        "lz_budget": (False, bool, "book the angular momentum that the held annuli and the damping zones exchange "
+                                   "with the disc (Ledger.lz_held, Ledger.lz_damping; the held rows' forces are "
+                                   "evaluated too, the disc's evolution is unchanged); global steps only"),
     },
 }
 
@@ -344,6 +347,9 @@ def _check_physics(cfg):
     if (out["time_unit"] == "orbits" and out["t_ref_radius"] == 0 and cfg["setup"] == "disc"
             and not cfg["planets"]):
         raise ConfigError("output.t_ref_radius: needed (> 0) for time_unit 'orbits' in a disc without planets")
+    if out["lz_budget"] and cfg["integrator"]["individual"]:
+        raise ConfigError("output.lz_budget: books the held annuli's exchange at the global step's resets; "
+                          "set integrator.individual: false")
     for section in ("disc", "ring"):
         if cfg[section]["seed"] < 0:
             raise ConfigError(f"{section}.seed: must be >= 0, got {cfg[section]['seed']}")

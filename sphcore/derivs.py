@@ -189,7 +189,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
     if params.mfm is not None:   # the MFM scheme family in place of the SPH gradient and force passes
         return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows,
                        need, nb, *_mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own,
-                                             rows if force_rows is None else force_rows, need, nb, read))
+                                             rows if force_rows is None else force_rows, need, nb, read),
+                       held_forces=held_forces)
     want_gradient = needs_velocity_gradient(visc)
     cmat = tmat = None
     if visc.rav:   # the correction matrix of the linearly exact gradient; rows not evaluated: 0
@@ -232,7 +233,8 @@ def evaluate(params, gas, bodies, vx, vy, sigma, ws, active=None, timer=direct, 
                          lo=lo, read=read, **force_options(params, gradv, tinv, operand))
     xs, ys = xsph_velocity(visc, xsph, (into("xsph_x"), into("xsph_y")))
     return _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need,
-                   nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read)
+                   nb, ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read,
+                   held_forces=held_forces)
 
 
 def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_rows, need, nb, read):
@@ -263,12 +265,16 @@ def _mfm_terms(params, gas, bodies, vx, vy, sigma, ws, timer, into, own, force_r
 
 
 def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, into, own, force_rows, need, nb,
-            ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read=None):
+            ax, ay, dsigma, xs, ys, cs, pressure, div, tau, vsig, n_nb, xsph, gradv, tinv, read=None,
+            held_forces=False):
     """Gravity of the star and planets on the gas, the new fields into `gas`, the bodies'
     accelerations and the `Derivs` (steps 4-5 of the module docstring, both scheme families);
-    read: the leaves the pair sums read (None: every leaf), which hold the rows kept."""
+    read: the leaves the pair sums read (None: every leaf), which hold the rows kept.
+    held_forces (a full evaluation): the hydrodynamic torque per unit mass on every row, held
+    ones included, x a_y - y a_x about the origin, into Derivs.hydro_torque (output.lz_budget)."""
     x, y, m = gas.x, gas.y, gas.m
     n = x.size
+    hydro_torque = x * ay - y * ax if held_forces and full else None
     if force_rows is None:
         force_rows = rows
     if gas.buffer is not None:   # their rows were not evaluated: no hydrodynamic acceleration
@@ -289,6 +295,11 @@ def _finish(params, gas, bodies, vx, vy, sigma, ws, active, timer, full, rows, i
         for key, new in (("ax", ax), ("ay", ay), ("dsigma", dsigma), ("xsph_x", xs), ("xsph_y", ys)):
             merge_rows(getattr(gas, key), new, rows, read)
     body_accelerations(bodies, params.feels_gas, params.delta, x, y, m, roche)
+    gravity_torque = body_torque = None
+    if hydro_torque is not None:
+        gravity_torque = x * gas.ay - y * gas.ax - hydro_torque
+        body_torque = bodies.x * bodies.ay - bodies.y * bodies.ax
     return Derivs(vx=vx, vy=vy, sigma=sigma, cs=cs, pressure=pressure, div=div, tau=tau, vsig=vsig, n_nb=n_nb,
                   nb=nb, eps2=eps2, roche=roche, xsph=xsph, gradv=gradv, tinv=tinv,
-                  rows=n if need is None else int(np.count_nonzero(need)))
+                  rows=n if need is None else int(np.count_nonzero(need)), hydro_torque=hydro_torque,
+                  gravity_torque=gravity_torque, body_torque=body_torque)

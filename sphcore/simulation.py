@@ -69,6 +69,8 @@ class Simulation:
         self.edge_reference = None     # (M_in, M_out) of the disc's edge annuli at the start (`buffers.follow`)
         self.edge_scale = (1.0, 1.0)   # the held annuli's Sigma over Sigma_0 at a follow / outflow edge
         self.ledger = Ledger()
+        # output.lz_budget: the held annuli's and damping zones' L_z exchange booked (`Ledger`)
+        self.lz_ledger = self.ledger if cfg["output"]["lz_budget"] else None
         self.counters = Counters()
         self.recorder = Recorder(self.params.output)
         self.hooks = Hooks()
@@ -181,10 +183,10 @@ class Simulation:
         self.integrator.advance(self)
         if self.damping_table is not None:
             damping.apply(self.gas, self.bodies, self.params.m_star, self.params.damping, self.damping_table,
-                          self.t - t0)
+                          self.t - t0, self.lz_ledger)
         edges = self.params.edges
         if edges is not None and edges.any_follow:   # the held annuli's Sigma after the disc's edges
-            self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference)
+            self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference, self.lz_ledger)
         for hook in self.hooks.on_step:
             hook(self)
 
@@ -202,7 +204,8 @@ class Simulation:
         else:
             sort = self.counters.sort_phase == 0
             self.counters.sort_phase = (self.counters.sort_phase + 1) % self.params.sort_every
-        self.derivs = evaluate(self.params, self.gas, self.bodies, vx, vy, sigma, self.ws, active, self.timer, sort)
+        self.derivs = evaluate(self.params, self.gas, self.bodies, vx, vy, sigma, self.ws, active, self.timer, sort,
+                               held_forces=self.lz_ledger is not None)
         failure.check_finite(self, None if active is None or active.all() else active)
         return self.derivs
 

@@ -170,11 +170,13 @@ class Bodies:
 class Derivs:
     """The results of one evaluation that are not fields of `Gas` (module docstring). Arrays
     are workspace buffers, valid until the next evaluation."""
-    PER_PARTICLE = ("cs", "div", "vsig", "n_nb")   # kept aligned with the particles on removal
+    PER_PARTICLE = ("cs", "div", "vsig", "n_nb", "hydro_torque", "gravity_torque")   # kept aligned with the particles on removal
     __slots__ = ("vx", "vy", "sigma", "cs", "pressure", "div", "tau", "vsig", "n_nb", "nb", "eps2", "roche",
-                 "xsph", "gradv", "tinv", "rows")
+                 "xsph", "gradv", "tinv", "rows", "hydro_torque", "gravity_torque", "body_torque")
 
     def __init__(self, **values):
+        for name in ("hydro_torque", "gravity_torque", "body_torque"):   # output.lz_budget only
+            values.setdefault(name, None)
         for name in self.__slots__:
             setattr(self, name, values.pop(name))
         if values:
@@ -190,9 +192,20 @@ class Derivs:
 
 @dataclass
 class Ledger:
-    """Where the mass went: lost through the open boundaries, and every accretion event."""
+    """Where the mass went: lost through the open boundaries, and every accretion event; with
+    output.lz_budget, the angular momentum L_z (about the origin) taken from the gas by the held
+    annuli's resets to their orbits and masses (`buffers.hold`, `buffers.follow`) and by the
+    damping zones (`damping.apply`)."""
     lost_inner: float = 0.0
     lost_outer: float = 0.0
+    lz_held: float = 0.0      # sum over resets of L_z(held, before) - L_z(held, after)
+    lz_damping: float = 0.0   # sum over the zones' updates of L_z(gas, before) - L_z(gas, after)
+    lz_scheme: float = 0.0    # L_z the hydrodynamic forces add to the gas, held rows included (their pairs'
+                              # torques do not cancel: the shear stress and the MFM faces are not central)
+    lz_xsph: float = 0.0      # L_z the XSPH drift adds to the gas, held rows included (r moved along v + dv_XSPH)
+    lz_gravity: float = 0.0   # L_z the gravity between gas and bodies adds to both: not 0, as a free planet feels
+                              # the gas outside its Roche lobe only (softened by delta, eq. 23) and a fixed one none
+    kick_torques: tuple | None = None   # a resumed run's first kick: the torques of the restart file's state
     events: dict = field(default_factory=lambda: {"time": [], "planet": [], "mass": []})
 
 

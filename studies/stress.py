@@ -38,9 +38,11 @@ cores of a loaded machine:
   lost(outer) - initial, relative to the initial mass (disc: the disc's own particles between
   its boundaries; beyond: its particles past a boundary on their way through a held annulus);
   angular momentum budget L(t) + L carried off through each boundary + L removed at accretion
-  - L(0), L of the disc's own particles and the bodies (the residual is the dynamics' own
-  non-conservation: gas feels the planet inside its Roche lobe, the planet does not feel that
-  gas; the held annuli and the damping zones exchange angular momentum with the disc).
+  + the channels of output.lz_budget - L(0), L of the disc's own particles and the bodies; the
+  channels (`state.Ledger`) book the L_z that the held annuli and the damping zones take from
+  the disc, and that the non-central hydrodynamic torques, the XSPH drift and the gas-planet
+  gravity (the planet feels only the gas outside its Roche lobe, eq. 23) add. The table gives the
+  residual without and with them.
 
 Every mass, particle number and angular momentum here is the disc's own particles' (`Gas.disc`):
 the held annuli beyond the boundaries (`disc.buffer`, on in the default scheme) are no part of
@@ -93,7 +95,7 @@ def cases(quick=False):
         "sph": {"n_neighbours": 40},
         "integrator": {"body_steps_per_orbit": 200},
         "planets": [{"mass": 1.0, "a": 5.2, "orbit": "free", "accretion": "growing"}],
-        "output": {"time_unit": "yr", "record_every": 20.0}}))
+        "output": {"time_unit": "yr", "record_every": 20.0, "lz_budget": True}}))
     t_safe = max(2.0, 20.0 * scale)
     for hr in (0.05, 0.025):
         for s in SAFETY:
@@ -251,6 +253,7 @@ def run_case(case):
     import numpy as np
     from sphcore import config
     from sphcore.simulation import Simulation, SimulationError
+    from sphcore.physics import buffers
 
     user = merged(BASE, case["user"])
     cfg = config.validate(user)
@@ -259,6 +262,7 @@ def run_case(case):
     track = Tracker(sim)
     unit = sim.params.output.time_unit
     lz0 = disc_lz(sim)
+    held0 = buffers.held_lz(sim.gas) if sim.gas.buffer is not None else 0.0
     status, message = "ran", ""
     snaps, series = [], []
     next_snap = case.get("snap_from", math.inf) * unit
@@ -274,12 +278,20 @@ def run_case(case):
                  - sim.mass_initial) / sim.mass_initial
         lz = disc_lz(sim)
         a, e = sim.elements()
+        # the channels of output.lz_budget (`state.Ledger`; tests/test_lz_budget.py): what the held
+        # annuli's resets took (with their own L_z change), the damping zones, the hydrodynamic
+        # pairs' torques, the XSPH drift and the gas-body gravity's asymmetry (eq. 23)
+        held = (led.lz_held + (buffers.held_lz(sim.gas) if sim.gas.buffer is not None else 0.0) - held0
+                if sim.lz_ledger is not None else 0.0)
+        booked = held + led.lz_damping - led.lz_scheme - led.lz_xsph - led.lz_gravity
         return dict(t=sim.t / unit, n=sim.gas.n_disc, disc_mass=disc, beyond_inner=beyond_in,
                     beyond_outer=beyond_out, accreted=acc,
                     lost_inner=led.lost_inner, lost_outer=led.lost_outer, mass_residual=m_res,
                     lz=lz / lz0, lz_lost_inner=track.lz_in / lz0, lz_lost_outer=track.lz_out / lz0,
-                    lz_accretion=track.lz_acc / lz0,
-                    lz_residual=(lz + track.lz_in + track.lz_out + track.lz_acc - lz0) / lz0,
+                    lz_accretion=track.lz_acc / lz0, lz_held=held / lz0, lz_damping=led.lz_damping / lz0,
+                    lz_scheme=led.lz_scheme / lz0, lz_xsph=led.lz_xsph / lz0, lz_gravity=led.lz_gravity / lz0,
+                    lz_residual_unbooked=(lz + track.lz_in + track.lz_out + track.lz_acc - lz0) / lz0,
+                    lz_residual=(lz + track.lz_in + track.lz_out + track.lz_acc + booked - lz0) / lz0,
                     planet_a=float(a[0]), planet_m_mjup=float(sim.bodies.m[1]) / 9.547919e-4)
 
     try:
@@ -395,7 +407,11 @@ def summary_md(rows_by_part, wall_total, args):
                   f"| mass budget residual (relative) | {r['mass_residual']:.2e} |",
                   f"| L(t)/L(0) | {r['lz']:.5f} |",
                   f"| L lost inner / outer / at accretion [L(0)] | {r['lz_lost_inner']:.4f} / {r['lz_lost_outer']:.4f} / {r['lz_accretion']:.2e} |",
-                  f"| L budget residual [L(0)] | {r['lz_residual']:.2e} |",
+                  f"| L taken by the held annuli / the damping zones [L(0)] | {r['lz_held']:.4f} / {r['lz_damping']:.4f} |",
+                  f"| L added by the hydrodynamic torques / the XSPH drift / the gas-planet gravity [L(0)] | "
+                  f"{r['lz_scheme']:.4f} / {r['lz_xsph']:.4f} / {r['lz_gravity']:.4f} |",
+                  f"| L budget residual without / with these channels [L(0)] | {r['lz_residual_unbooked']:.2e} / "
+                  f"{r['lz_residual']:.2e} |",
                   f"| planet a, mass at the end | {r['planet_a']:.3f} AU, {r['planet_m_mjup']:.3f} Mjup |",
                   f"| max v^2 r/GM | {r['emax']:.3g} |", ""]
     return "\n".join(lines)

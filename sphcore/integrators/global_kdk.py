@@ -20,6 +20,27 @@ from ..pointwise import axpy, drift
 from .common import advance_sigma, body_limit, dt_limits, particle_limits
 
 
+def kick_torques(derivs, gas, bodies, free):
+    """(hydrodynamic, gas-body gravity) torque of the last evaluation on the gas and the free
+    bodies, sum m (x a_y - y a_x) (output.lz_budget; None without its per-row torques)."""
+    if derivs is None or derivs.hydro_torque is None:
+        return None
+    return (float(np.dot(gas.m, derivs.hydro_torque)),
+            float(np.dot(gas.m, derivs.gravity_torque)) + float(np.dot(bodies.m[free], derivs.body_torque[free])))
+
+
+def book_kick(ledger, derivs, gas, bodies, free, half):
+    """output.lz_budget: the L_z a kick of half a step gives, into the ledger: the hydrodynamic
+    forces' (lz_scheme) and the gas-body gravity's (lz_gravity). The first kick of a resumed run
+    has no evaluation of its own: the restart file's torques (ledger.kick_torques)."""
+    torques = kick_torques(derivs, gas, bodies, free)
+    if torques is None:
+        torques, ledger.kick_torques = ledger.kick_torques, None
+    if torques is not None:
+        ledger.lz_scheme += half * torques[0]
+        ledger.lz_gravity += half * torques[1]
+
+
 class GlobalKDK:
     """The global-step integrator (module docstring; interface: `sphcore.integrators`)."""
     name = "global"
@@ -45,9 +66,14 @@ class GlobalKDK:
         summation = sim.params.summation
         half = 0.5 * dt
         n = gas.n
+        book = sim.lz_ledger
+        if book is not None:   # the first half kick's share of the torques
+            book_kick(book, sim.derivs, gas, b, sim.params.feels_gas, half)
         vx_half = axpy(gas.vx, half, gas.ax, gas.vx)
         vy_half = axpy(gas.vy, half, gas.ay, gas.vy)
         sig_half = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
+        if book is not None:   # the XSPH share of the drift, dt m (w x v), every row (the held ones' reset books it back)
+            book.lz_xsph += dt * float(np.dot(gas.m, gas.xsph_x * vy_half - gas.xsph_y * vx_half))
         gas.x = drift(gas.x, dt, vx_half, gas.xsph_x, gas.x)
         gas.y = drift(gas.y, dt, vy_half, gas.xsph_y, gas.y)
         free = sim.params.feels_gas
@@ -62,19 +88,21 @@ class GlobalKDK:
         vy_pred = axpy(vy_half, half, gas.ay, ws.array("vy_pred", n))
         sig_pred = advance_sigma(summation, sig_half, gas.dsigma, half, ws, ws.array("sig_pred", n))
         if gas.buffer is not None:   # the held annuli on their orbits at t + dt
-            buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),))
+            buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),), sim.lz_ledger)
         # the evaluation reorders the particles (v_half among them) and the predictions
         sim.evaluate(vx_pred, vy_pred, sig_pred)
         gas = sim.gas
         sim.counters.updates += gas.n
         sim.counters.evaluations += 1
+        if book is not None:   # the closing half kick's share
+            book_kick(book, sim.derivs, gas, b, free, half)
         gas.vx = axpy(gas.vx, half, gas.ax, gas.vx)
         gas.vy = axpy(gas.vy, half, gas.ay, gas.vy)
         gas.sigma = advance_sigma(summation, gas.sigma, gas.dsigma, half, ws, gas.sigma)
         b.vx[free] += half * b.ax[free]
         b.vy[free] += half * b.ay[free]
         if gas.buffer is not None:
-            buffers.hold(gas, b, sim.t)
+            buffers.hold(gas, b, sim.t, ledger=sim.lz_ledger)
         failure.check_energy(sim)
         sim.step_count += 1
         sim.remove_particles()

@@ -74,16 +74,30 @@ def _held_orbits(buffer, r0, om, ph, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
             uy[i] = vy[i]
 
 
-def hold(gas, bodies, t, vel=()):
+def held_lz(gas):
+    """L_z about the origin of the held particles, sum m (x v_y - y v_x) over gas.buffer != 0."""
+    held = gas.buffer != 0
+    m, x, y, vx, vy = gas.m[held], gas.x[held], gas.y[held], gas.vx[held], gas.vy[held]
+    return float(np.sum(m * (x * vy - y * vx)))
+
+
+def hold(gas, bodies, t, vel=(), ledger=None):
     """Put the held particles where their orbits are at time t (positions and velocities: gas.vx,
     gas.vy and the arrays in vel, e.g. the step's predicted velocities), and their Sigma back to
-    the held value."""
+    the held value. ledger (output.lz_budget): adds to ledger.lz_held the L_z the reset takes
+    from the held particles (what the forces on them since the last reset gave them: the disc's
+    pressure and stress, the bodies' gravity), so that L_z(disc) + L_z(held) + lz_held is what
+    free annuli would have kept."""
+    if ledger is not None:
+        before = held_lz(gas)
     none = np.empty(0)
     pairs = list(vel) or [(none, none)]
     for ux, uy in pairs:
         _held_orbits(gas.buffer, gas.b_r, gas.b_omega, gas.b_phase, float(bodies.x[0]), float(bodies.y[0]),
                      float(bodies.vx[0]), float(bodies.vy[0]), float(t), gas.x, gas.y, gas.vx, gas.vy, ux, uy)
     hold_sigma(gas, gas.sigma)
+    if ledger is not None:
+        ledger.lz_held += before - held_lz(gas)
 
 
 # ---------------------------------------------------------------- the conditions at each edge
@@ -126,13 +140,17 @@ def edge_masses(gas, bodies, edges):
     return float(np.dot(m, w_in)), float(np.dot(m, w_out))
 
 
-def follow(gas, bodies, edges, reference):
+def follow(gas, bodies, edges, reference, ledger=None):
     """The held annuli of the follow and outflow edges at the scale s = M_w / M_w(0) of their disc
     edge annulus (`edge_masses`; reference = (M_in(0), M_out(0))): mass s m_0(b_r) (the disc's
     `initial.MassLaw`) and Sigma
     s Sigma_0 b_r^-slope (b_sigma, which `hold_sigma` writes into every evaluation); s at least
     SCALE_FLOOR (a window the disc has left: the annulus stays a particle distribution with a
-    finite Sigma and the same h). Returns (s_in, s_out), NaN at an edge that does not follow."""
+    finite Sigma and the same h). Returns (s_in, s_out), NaN at an edge that does not follow.
+    ledger (output.lz_budget): the L_z the mass change takes from the held particles, into
+    ledger.lz_held (as `hold`)."""
+    if ledger is not None:
+        before = held_lz(gas)
     m_in, m_out = edge_masses(gas, bodies, edges)
     scales = []
     for code, on, mass, ref in ((INNER, edges.follow_in, m_in, reference[0]), (OUTER, edges.follow_out, m_out,
@@ -145,6 +163,8 @@ def follow(gas, bodies, edges, reference):
         gas.m[rows] = s * edges.law.mass(gas.b_r[rows])
         gas.b_sigma[rows] = s * edges.sigma0 * gas.b_r[rows] ** -edges.slope
         scales.append(s)
+    if ledger is not None:
+        ledger.lz_held += before - held_lz(gas)
     return tuple(scales)
 
 

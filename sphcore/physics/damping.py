@@ -126,17 +126,23 @@ def _mean_tables(gas, bodies, damping):
 _NO_TABLE = np.empty(0)
 
 
-def apply(gas, bodies, m_star, damping, table, dt):
+def apply(gas, bodies, m_star, damping, table, dt, ledger=None):
     """The damping zones over dt, in place on gas.vx, gas.vy; returns the number of particles in a zone.
     damping.mean (disc.damping_target: mean): the target is the azimuthal mean of v_phi and v_r
     now, in the bins of `target_table` (the waves are damped, the disc's mean flow, its viscous
-    inflow included, passes); else the table given (the start's v_phi) and v_r = 0."""
+    inflow included, passes); else the table given (the start's v_phi) and v_r = 0. ledger
+    (output.lz_budget): the L_z the zones take from the gas, into ledger.lz_damping."""
     if damping.mean:
         if gas.n_disc == 0:
             return 0
         tab_r, tab_v, tab_vr = _mean_tables(gas, bodies, damping)
     else:
         (tab_r, tab_v), tab_vr = table, _NO_TABLE
-    return damp_zones(gas.x, gas.y, gas.vx, gas.vy, float(bodies.x[0]), float(bodies.y[0]), m_star,
-                      damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time,
-                      tab_vr)
+    if ledger is not None:
+        vx0, vy0 = gas.vx.copy(), gas.vy.copy()
+    count = damp_zones(gas.x, gas.y, gas.vx, gas.vy, float(bodies.x[0]), float(bodies.y[0]), m_star,
+                       damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time,
+                       tab_vr)
+    if ledger is not None:   # sum m (x (vy0 - vy) - y (vx0 - vx)): the zones' particles only differ
+        ledger.lz_damping += float(np.sum(gas.m * (gas.x * (vy0 - gas.vy) - gas.y * (vx0 - gas.vx))))
+    return count
