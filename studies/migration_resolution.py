@@ -23,13 +23,15 @@ results/studies/migration_resolution.jsonl.
 
 `table` prints, per branch and time, each run's a, Delta a = 5.2 - a, the accreted mass and the
 disc mass, and the change of Delta a and of the accreted mass from the run of next higher N of
-the same scheme (relative): converged to 10 % where both are below 0.1.
+the same family (scheme and edges: the name without its N, `family`; relative): converged to
+10 % where both are below 0.1.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import re
 import sys
 import time
 from pathlib import Path
@@ -169,6 +171,12 @@ def run(args):
                       f"disc {row['disc']:.3f} Sigma_p {row['sigma_planet']:.3f} cpu {row['cpu']:.0f}", flush=True)
 
 
+def family(name):
+    """A run's family: its name without the particle number (mfm20k_held -> mfm_held), so that
+    the change to the next N compares runs of one scheme and one set of edges."""
+    return re.sub(r"\d+k", "", name, count=1)
+
+
 def table(args):
     rows = [json.loads(line) for line in open(args.out)]
     rows = [r for r in rows if "a" in r]
@@ -187,7 +195,7 @@ def table(args):
             keys = sorted(by)
             for i, key in enumerate(keys):
                 r = by[key]
-                nxt = next((by[k2] for k2 in keys[i + 1:] if k2[0] == key[0]), None)
+                nxt = next((by[k2] for k2 in keys[i + 1:] if family(k2[2]) == family(key[2])), None)
                 change = "-"
                 if nxt is not None:
                     da, da2 = 5.2 - r["a"], 5.2 - nxt["a"]
