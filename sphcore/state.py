@@ -192,10 +192,15 @@ class Derivs:
 
 @dataclass
 class Ledger:
-    """Where the mass went: lost through the open boundaries, and every accretion event; with
-    output.lz_budget, the angular momentum L_z (about the origin) taken from the gas by the held
+    """Where the mass went: lost through the open boundaries, and every accretion event. With
+    output.lz_budget, where the angular momentum L_z (about the origin) went: taken by the held
     annuli's resets to their orbits and masses (`buffers.hold`, `buffers.follow`) and by the
-    damping zones (`damping.apply`)."""
+    damping zones (`damping.apply`), added by the hydrodynamic torques, the XSPH drift and the
+    gas-body gravity (`integrators.global_kdk`), so that
+
+        L_disc + L_bodies + L_held - L_held(0) + lz_held + lz_damping - lz_scheme - lz_xsph - lz_gravity
+
+    (plus what left through the edges and at accretion) is L(0) to round-off (tests/test_lz_budget.py)."""
     lost_inner: float = 0.0
     lost_outer: float = 0.0
     lz_held: float = 0.0      # sum over resets of L_z(held, before) - L_z(held, after)
