@@ -168,9 +168,10 @@ DEFAULTS = {
         "map_times": ([], list, "times of Sigma maps (and particle snapshots) [time_unit]"),
         "map_pixels": (256, int, "pixels per side of the Sigma maps"),
         "progress_every": (10.0, float, "seconds of wall time between progress lines"),
-        "lz_budget": (False, bool, "book the angular momentum that the held annuli and the damping zones exchange "
-                                   "with the disc (Ledger.lz_held, Ledger.lz_damping; the held rows' forces are "
-                                   "evaluated too, the disc's evolution is unchanged); global steps only"),
+        "lz_budget": (False, bool, "book where the angular momentum goes that the method does not conserve: the held "
+                                   "annuli's resets, the damping zones, the non-central pair torques, the XSPH drift, "
+                                   "the gas-planet gravity (state.Ledger; the held rows' forces are evaluated too, "
+                                   "the run is unchanged); global steps only"),
     },
 }
 

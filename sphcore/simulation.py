@@ -69,7 +69,7 @@ class Simulation:
         self.edge_reference = None     # (M_in, M_out) of the disc's edge annuli at the start (`buffers.follow`)
         self.edge_scale = (1.0, 1.0)   # the held annuli's Sigma over Sigma_0 at a follow / outflow edge
         self.ledger = Ledger()
-        # output.lz_budget: the held annuli's and damping zones' L_z exchange booked (`Ledger`)
+        # output.lz_budget: the ledger that books the L_z the method does not conserve (`Ledger`)
         self.lz_ledger = self.ledger if cfg["output"]["lz_budget"] else None
         self.counters = Counters()
         self.recorder = Recorder(self.params.output)

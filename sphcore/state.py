@@ -213,6 +213,11 @@ class Ledger:
     kick_torques: tuple | None = None   # a resumed run's first kick: the torques of the restart file's state
     events: dict = field(default_factory=lambda: {"time": [], "planet": [], "mass": []})
 
+    def lz_booked(self):
+        """The booked channels' term of the identity in the docstring,
+        lz_held + lz_damping - lz_scheme - lz_xsph - lz_gravity."""
+        return self.lz_held + self.lz_damping - self.lz_scheme - self.lz_xsph - self.lz_gravity
+
 
 @dataclass
 class Counters:

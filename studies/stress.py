@@ -262,7 +262,7 @@ def run_case(case):
     track = Tracker(sim)
     unit = sim.params.output.time_unit
     lz0 = disc_lz(sim)
-    held0 = buffers.held_lz(sim.gas) if sim.gas.buffer is not None else 0.0
+    held0 = buffers.held_lz(sim.gas)
     status, message = "ran", ""
     snaps, series = [], []
     next_snap = case.get("snap_from", math.inf) * unit
@@ -281,9 +281,9 @@ def run_case(case):
         # the channels of output.lz_budget (`state.Ledger`; tests/test_lz_budget.py): what the held
         # annuli's resets took (with their own L_z change), the damping zones, the hydrodynamic
         # pairs' torques, the XSPH drift and the gas-body gravity's asymmetry (eq. 23)
-        held = (led.lz_held + (buffers.held_lz(sim.gas) if sim.gas.buffer is not None else 0.0) - held0
-                if sim.lz_ledger is not None else 0.0)
-        booked = held + led.lz_damping - led.lz_scheme - led.lz_xsph - led.lz_gravity
+        held_change = buffers.held_lz(sim.gas) - held0 if sim.lz_ledger is not None else 0.0
+        held = led.lz_held + held_change
+        booked = held_change + led.lz_booked()
         return dict(t=sim.t / unit, n=sim.gas.n_disc, disc_mass=disc, beyond_inner=beyond_in,
                     beyond_outer=beyond_out, accreted=acc,
                     lost_inner=led.lost_inner, lost_outer=led.lost_outer, mass_residual=m_res,

@@ -61,9 +61,7 @@ def disc_and_bodies_lz(sim):
 
 def booked(sim, held0):
     """The left side of the identity minus L_disc + L_bodies."""
-    led = sim.ledger
-    return (buffers.held_lz(sim.gas) - held0 + led.lz_held + led.lz_damping - led.lz_scheme - led.lz_xsph
-            - led.lz_gravity)
+    return buffers.held_lz(sim.gas) - held0 + sim.ledger.lz_booked()
 
 
 @pytest.mark.parametrize("scheme,edge", CASES)

@@ -88,7 +88,7 @@ class GlobalKDK:
         vy_pred = axpy(vy_half, half, gas.ay, ws.array("vy_pred", n))
         sig_pred = advance_sigma(summation, sig_half, gas.dsigma, half, ws, ws.array("sig_pred", n))
         if gas.buffer is not None:   # the held annuli on their orbits at t + dt
-            buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),), sim.lz_ledger)
+            buffers.hold(gas, b, sim.t, ((vx_pred, vy_pred),), book)
         # the evaluation reorders the particles (v_half among them) and the predictions
         sim.evaluate(vx_pred, vy_pred, sig_pred)
         gas = sim.gas
@@ -102,7 +102,7 @@ class GlobalKDK:
         b.vx[free] += half * b.ax[free]
         b.vy[free] += half * b.ay[free]
         if gas.buffer is not None:
-            buffers.hold(gas, b, sim.t, ledger=sim.lz_ledger)
+            buffers.hold(gas, b, sim.t, ledger=book)
         failure.check_energy(sim)
         sim.step_count += 1
         sim.remove_particles()

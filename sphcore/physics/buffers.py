@@ -75,7 +75,10 @@ def _held_orbits(buffer, r0, om, ph, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
 
 
 def held_lz(gas):
-    """L_z about the origin of the held particles, sum m (x v_y - y v_x) over gas.buffer != 0."""
+    """L_z about the origin of the held particles, sum m (x v_y - y v_x) over gas.buffer != 0
+    (0 without held annuli)."""
+    if gas.buffer is None:
+        return 0.0
     held = gas.buffer != 0
     m, x, y, vx, vy = gas.m[held], gas.x[held], gas.y[held], gas.vx[held], gas.vy[held]
     return float(np.sum(m * (x * vy - y * vx)))
