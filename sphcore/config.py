@@ -63,6 +63,12 @@ DEFAULTS = {
                                                       "state's v_phi,0(r) and v_r = 0 (initial), or the current azimuthal "
                                                       "mean of v_r and v_phi in each radial bin (mean: damps the waves "
                                                       "and passes the mean flow)"),
+        "damping_interpolation": (("linear", "keplerian"), str,
+                                  "how the zones' target v_phi is interpolated between its radial bins: linear in "
+                                  "v_phi (the chord lies above the convex v_K ~ r^-1/2 by ~(3/32)(dr/r)^2 v_K "
+                                  "between bin centres dr apart, which spins the zone up: with damping_time 0.1 a "
+                                  "torque of order the viscous couple) or linear in v_phi/v_K (exact for a "
+                                  "Keplerian profile)"),
     },
     "ring": {
         "r0": (0.04, float, "radius of the initial ring peak R0 [AU]"),

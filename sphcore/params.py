@@ -51,6 +51,7 @@ class Damping:
     w_out: float             # width of the outer zone [AU]; 0: none
     time: float              # damping timescale [local Kepler periods]
     mean: bool = False       # relax to the current azimuthal mean (disc.damping_target: mean), else to the start
+    keplerian: bool = False  # interpolate the target's v_phi / v_K between bins (disc.damping_interpolation)
 
 
 @dataclass(frozen=True)
@@ -210,7 +211,8 @@ class RunParams:
         if c["setup"] == "disc" and (c["disc"]["damping_in"] > 0.0 or c["disc"]["damping_out"] > 0.0):
             d = c["disc"]
             damping = Damping(r_in=d["r_in"], w_in=d["damping_in"], r_out=d["r_out"], w_out=d["damping_out"],
-                              time=d["damping_time"], mean=d["damping_target"] == "mean")
+                              time=d["damping_time"], mean=d["damping_target"] == "mean",
+                              keplerian=d["damping_interpolation"] == "keplerian")
         return cls(setup=c["setup"], m_star=c["star_mass"], h_over_r=c["eos"]["h_over_r"], visc=switches, nu=nu,
                    summation=c["sph"]["density"] == "summation", wendland=c["sph"]["kernel"] == "wendland_c4",
                    iad=c["sph"]["gradient"] == "iad0",

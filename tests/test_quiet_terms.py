@@ -126,11 +126,37 @@ def test_damping_zones_relax_to_target():
     vx = np.array([0.3, 0.3, 0.3])          # v_r
     vy = np.array([2.0, 2.0, 2.0])          # v_phi
     tab_r, tab_v = np.array([1.0, 10.0]), np.array([1.0, 1.0])
-    n = damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 0.2, 10.0, 1.0, tab_r, tab_v, 1e3, 0.1, np.empty(0))
+    n = damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 0.2, 10.0, 1.0, tab_r, tab_v, 1e3, 0.1, np.empty(0), False)
     assert n == 2
     assert abs(vx[0]) < 1e-12 and abs(vy[0] - 1.0) < 1e-12 and abs(vx[2]) < 1e-12
     assert abs(vy[2] - 1.0) < 1e-12
     assert vx[1] == 0.3 and vy[1] == 2.0
+
+
+def test_keplerian_target_keeps_a_keplerian_disc():
+    """A Keplerian disc (v_phi = v_K, v_r = 0) relaxed fully to its own binned mean is a fixed
+    point with the keplerian interpolation (to round-off), while the linear one spins the gas up
+    by the chord of the convex v_K between bins: its mean excess is (1/16 + 1/32)(dr/r)^2 v_K
+    (the chord's mean bump and the bin mean's Jensen offset) to the particles' sampling of the bins."""
+    rng = np.random.default_rng(3)
+    n, dr = 20000, 0.1
+    r = 1.0 + 2.0 * rng.random(n)
+    phi = 2 * np.pi * rng.random(n)
+    m = np.full(n, 1.0 / n)
+    v_k = np.sqrt(1.0 / r)
+    n_bins = int(round(2.0 / dr))
+    x, y = r * np.cos(phi), r * np.sin(phi)
+    inside = (r > 1.0 + dr / 2) & (r < 2.9)        # within the table, ramp > 0.0025: relaxed fully
+    excess = {}
+    for keplerian in (False, True):
+        tab_r, tab_v = damping.radial_table(r, v_k * (np.sqrt(r) if keplerian else 1.0), m, 1.0, 3.0, n_bins)
+        vx, vy = -v_k * np.sin(phi), v_k * np.cos(phi)
+        damping.damp_zones(x, y, vx, vy, 0.0, 0.0, 1.0, 1.0, 2.0, 10.0, 0.0, tab_r, tab_v, 1e9, 1e-3,
+                           np.empty(0), keplerian)
+        excess[keplerian] = ((x * vy - y * vx) / r / v_k - 1.0)[inside]
+    assert np.max(np.abs(excess[True])) < 1e-14
+    expected = (3.0 / 32.0) * np.mean((dr / r[inside]) ** 2)
+    assert 0.9 * expected < np.mean(excess[False]) < 1.1 * expected     # seeds 1-5: 0.99-1.01
 
 
 def test_pairwise_viscosity_is_nu_laplacian():

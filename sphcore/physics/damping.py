@@ -9,7 +9,12 @@ the velocity relaxes towards the initial equilibrium, v_r -> 0 and v_phi -> v_ph
 narrow radial bins (mean: the waves are damped, the mean flow is not),
     dv/dt = -(v - v_0) R(r) / tau,   tau = damping_time * 2 pi / Omega_K(r),
 applied after each step (each cycle of individual steps) as v_0 + (v - v_0) exp(-dt R / tau)
-(`damp_zones`). The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
+(`damp_zones`). Between the bins the target is linear in v_phi (disc.damping_interpolation:
+linear) or in v_phi / v_K (keplerian). The chord of the convex v_K ~ r^-1/2 between bin centres
+dr apart lies above it by up to (3/32)(dr/r)^2 v_K (2e-5 v_K at the mfm preset's inner zone), so
+the linear target spins the zone's gas up: with damping_time 0.1 a torque of a quarter of the
+viscous couple 3 pi nu Sigma r^2 Omega there, which holds back the disc's inflow; the keplerian
+target is exact for a Keplerian profile. The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
 narrow radial bins (`target_table`), kept in the restart files. Linear momentum is not conserved
 inside the zones (they are where the disc meets the outside world, as in a grid code's damping
 boundary).
@@ -42,11 +47,14 @@ def table_value(r, tab_r, tab_v):
 
 
 @njit(parallel=True, cache=True)
-def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time, tab_vr):
+def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, tab_v, dt, damping_time, tab_vr,
+               keplerian):
     """Wave-damping zones (module docstring), in place on vx, vy. tab_r, tab_v: the target
     v_phi,0(r) as a table (increasing tab_r; linear interpolation, beyond its ends the end value
     scaled as Kepler, v ~ r^-1/2: a constant would be super-Keplerian outside and fling particles out);
     tab_vr: the target v_r on the same radii (beyond its ends the end value), or empty: v_r -> 0.
+    keplerian: tab_v holds v_phi / v_K, interpolated linearly and beyond its ends its end value,
+    times v_K(r) = sqrt(m_star / r).
     Star at (x0, y0). w_in or w_out = 0 switches that zone off. Returns the number of particles
     inside a zone."""
     n = x.size
@@ -71,7 +79,15 @@ def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, ta
         f = math.exp(-dt * ramp / tau)
         vr = (vx[i] * dx + vy[i] * dy) / r
         vp = (dx * vy[i] - dy * vx[i]) / r
-        if r < tab_r[0]:     # beyond the table: its end value, scaled as Kepler
+        if keplerian:
+            v_k = math.sqrt(m_star / r)
+            if r < tab_r[0]:
+                vp0 = tab_v[0] * v_k
+            elif r > tab_r[-1]:
+                vp0 = tab_v[-1] * v_k
+            else:
+                vp0 = table_value(r, tab_r, tab_v) * v_k
+        elif r < tab_r[0]:     # beyond the table: its end value, scaled as Kepler
             vp0 = tab_v[0] * math.sqrt(tab_r[0] / r)
         elif r > tab_r[-1]:
             vp0 = tab_v[-1] * math.sqrt(tab_r[-1] / r)
@@ -110,13 +126,16 @@ def target_table(gas, bodies, damping):
     return _mean_tables(gas, bodies, damping)[:2]
 
 
-def _mean_tables(gas, bodies, damping):
+def _mean_tables(gas, bodies, damping, m_star=None):
     """(bin radii, mean v_phi, mean v_r): mass-weighted means of the disc's own particles in radial
-    bins of a quarter of their median h over (r_in, r_out)."""
+    bins of a quarter of their median h over (r_in, r_out); with m_star, the mean of v_phi / v_K
+    in place of v_phi."""
     x, y, vx, vy, m, h = gas.own("x", "y", "vx", "vy", "m", "h")   # not the held annuli of `buffers.py`
     dx, dy = x - bodies.x[0], y - bodies.y[0]
     r = np.hypot(dx, dy)
     vphi = (dx * vy - dy * vx) / r
+    if m_star is not None:
+        vphi = vphi * np.sqrt(r / m_star)
     vr = (dx * vx + dy * vy) / r
     n_bins = max(20, int((damping.r_out - damping.r_in) / (0.25 * float(np.median(h)))))
     tab_r, tab_vphi = radial_table(r, vphi, m, damping.r_in, damping.r_out, n_bins)
@@ -130,19 +149,23 @@ def apply(gas, bodies, m_star, damping, table, dt, ledger=None):
     """The damping zones over dt, in place on gas.vx, gas.vy; returns the number of particles in a zone.
     damping.mean (disc.damping_target: mean): the target is the azimuthal mean of v_phi and v_r
     now, in the bins of `target_table` (the waves are damped, the disc's mean flow, its viscous
-    inflow included, passes); else the table given (the start's v_phi) and v_r = 0. ledger
+    inflow included, passes); else the table given (the start's v_phi) and v_r = 0. Between bins
+    the target is linear in v_phi, or with damping.keplerian in v_phi / v_K (the start's table
+    converted at its bin radii). ledger
     (output.lz_budget): the L_z the zones take from the gas, into ledger.lz_damping."""
     if damping.mean:
         if gas.n_disc == 0:
             return 0
-        tab_r, tab_v, tab_vr = _mean_tables(gas, bodies, damping)
+        tab_r, tab_v, tab_vr = _mean_tables(gas, bodies, damping, m_star if damping.keplerian else None)
     else:
         (tab_r, tab_v), tab_vr = table, _NO_TABLE
+        if damping.keplerian:
+            tab_v = tab_v * np.sqrt(tab_r / m_star)
     if ledger is not None:
         vx0, vy0 = gas.vx.copy(), gas.vy.copy()
     count = damp_zones(gas.x, gas.y, gas.vx, gas.vy, float(bodies.x[0]), float(bodies.y[0]), m_star,
                        damping.r_in, damping.w_in, damping.r_out, damping.w_out, tab_r, tab_v, dt, damping.time,
-                       tab_vr)
+                       tab_vr, damping.keplerian)
     if ledger is not None:   # sum m (x (vy0 - vy) - y (vx0 - vx)): the zones' particles only differ
         ledger.lz_damping += float(np.sum(gas.m * (gas.x * (vy0 - gas.vy) - gas.y * (vx0 - gas.vx))))
     return count
