@@ -125,7 +125,8 @@ def table(runs, orbit, curves):
         d = cfg["disc"]
         edges = f"{d['inner_edge']}/{d['outer_edge']}" if d["buffer"] > 0 else "free/free"
         edges += "" if not (d["damping_in"] or d["damping_out"]) else \
-            f", zones {d['damping_target']} {d['damping_in']:g}/{d['damping_out']:g} AU"
+            f", zones {d['damping_target']}{' keplerian' if d['damping_interpolation'] == 'keplerian' else ''} " \
+            f"{d['damping_in']:g}/{d['damping_out']:g} AU"
         edges += f", h/H <= {d['max_h_over_H']:g}" if d["max_h_over_H"] else ""
         edges += f", {cfg['sph']['n_neighbours']} nb" if cfg["sph"]["n_neighbours"] != 60 else ""
         edges += ", central edge faces" if cfg["mfm"]["edge_faces"] == "central" else ""
