@@ -12,10 +12,10 @@ applied after each step (each cycle of individual steps) as v_0 + (v - v_0) exp(
 (`damp_zones`). Between the bins the target is linear in v_phi (disc.damping_interpolation:
 linear) or in v_phi / v_K (keplerian). The chord of the convex v_K ~ r^-1/2 between bin centres
 dr apart lies above it on the mean by (3/32)(dr/r)^2 v_K (7e-5 v_K at 1.5 AU in the 0.04 AU
-bins of 56,000 particles), so the linear target spins a Keplerian zone's gas up (with damping_time 0.1 a torque of order the
-viscous couple 3 pi nu Sigma r^2 Omega, which holds back the disc's inflow; where pressure bends
-the mean profile the sign follows its curvature); the keplerian target is exact for a Keplerian
-profile. The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
+bins of 56,000 particles), so the linear target spins a Keplerian zone's gas up (with
+damping_time 0.1 a torque of order the viscous couple 3 pi nu Sigma r^2 Omega, which holds back
+the disc's inflow; where pressure bends the mean profile the sign follows its curvature); the
+keplerian target is exact for a Keplerian profile. The target v_phi,0(r) is the azimuthal mean of the state the run starts from, in
 narrow radial bins (`target_table`), kept in the restart files. Linear momentum is not conserved
 inside the zones (they are where the disc meets the outside world, as in a grid code's damping
 boundary).
