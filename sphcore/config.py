@@ -138,11 +138,12 @@ DEFAULTS = {
                                                       "edge (disc.inner_edge zero_torque, outflow): projected on the "
                                                       "pair's separation (central: their pressure exerts no torque "
                                                       "across the edge either) or as mfm.faces"),
-        "pair_precision": (("float64", "float32"), str, "arithmetic of the MFM pair sums: float64, or float32 operands "
-                                                        "(positions split in two floats, the velocity jump and HLLC in "
-                                                        "a Galilean-invariant form) with per-run float32 sums and "
-                                                        "float64 row sums, as sph.pair_precision (docs/performance.md); "
-                                                        "the per-particle work and the state stay float64"),
+        "pair_precision": (("float32", "float64"), str, "arithmetic of the MFM pair sums: float32 operands (positions "
+                                                        "split in two floats, the velocity jump and HLLC in a "
+                                                        "Galilean-invariant form) with per-run float32 sums and float64 "
+                                                        "row sums, as sph.pair_precision (the gap against the grid the "
+                                                        "same in two seeds at 0.90 of the CPU: docs/performance.md), "
+                                                        "or float64; the per-particle work and the state stay float64"),
     },
     "planets": [],  # list of planet dicts, see PLANET_DEFAULTS
     "gravity": {

@@ -44,10 +44,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # the figures gap group's setting (params/profiles/figures.yaml, group gap) at 300 particles:
 # scheme mfm (its damping zones, equilibrium start and held annuli), viscosity without the SPH
-# terms, individual steps, the fixed accreting Jupiter
+# terms, individual steps, the fixed accreting Jupiter; the float64 MFM pair passes (the float32
+# ones, the default, below)
 USER = {
     "name": "cache_bits",
     "scheme": "mfm",
+    "mfm": {"pair_precision": "float64"},
     "disc": {"n_particles": 300, "r_in": 2.0, "r_out": 9.0, "mass": 0.01, "seed": 5},
     "planets": [{"a": 5.2, "orbit": "fixed", "accretion": "fixed"}],
     "sph": {"n_neighbours": 40},
@@ -61,8 +63,8 @@ T = 0.4
 # or loaded as measured, not by construction (the second optimisation happens to leave their
 # arithmetic as it was)
 USER_SPH = {**USER, "name": "cache_bits_sph", "scheme": "paper", "viscosity": {}}
-# the MFM setting with the float32 pair passes (mfm.pair_precision: float32, `sphcore/mfm/single.py`),
-# IEEE but for their running sums as the float64 ones
+# the MFM setting with the float32 pair passes (mfm.pair_precision: float32, the default,
+# `sphcore/mfm/single.py`), IEEE but for their running sums as the float64 ones
 USER_MFM32 = {**USER, "name": "cache_bits_mfm32", "mfm": {"pair_precision": "float32"}}
 
 # the compiled passes the test is about, by the names of their cache files (compiled by the cold

@@ -26,13 +26,13 @@ from test_leafpass import _particles   # a Keplerian disc of 3000 particles with
 NU = 1e-5
 
 
-def test_switch_default_float64():
-    """`mfm.pair_precision` is float64 unless chosen (the runs as before), float32 selects the
-    float32 passes (RunParams.mfm.single), anything else is refused naming the field."""
+def test_switch_default_float32():
+    """`mfm.pair_precision` is float32 unless chosen (RunParams.mfm.single), float64 selects the
+    double-precision passes, anything else is refused naming the field."""
     ref = {"scheme": "mfm", "output": {"t_ref_radius": 5.2}}
-    assert validate(ref)["mfm"]["pair_precision"] == "float64"
-    assert not RunParams.from_config(validate(ref)).mfm.single
-    assert RunParams.from_config(validate({**ref, "mfm": {"pair_precision": "float32"}})).mfm.single
+    assert validate(ref)["mfm"]["pair_precision"] == "float32"
+    assert RunParams.from_config(validate(ref)).mfm.single
+    assert not RunParams.from_config(validate({**ref, "mfm": {"pair_precision": "float64"}})).mfm.single
     with pytest.raises(ConfigError, match="mfm.pair_precision"):
         validate({**ref, "mfm": {"pair_precision": "float16"}})
 

@@ -1,5 +1,7 @@
 # gap56k_mfm.yaml with the float32 MFM pair passes (mfm.pair_precision: float32): the second tree's input of
 # lever 39 in docs/performance.md (benchmarks/side_by_side.py --input gap56k_mfm.yaml --input-b this file).
+# float32 is now the default, so on the current tree the two inputs are the same run; this one asks an
+# older tree for the float32 passes.
 disc:
   mass: 0.01
   n_particles: 56000
