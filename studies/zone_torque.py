@@ -20,7 +20,8 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sphcore.config import validate  # noqa: E402
-from sphcore.physics.damping import damp_zones, radial_table  # noqa: E402
+from sphcore.params import RunParams  # noqa: E402
+from sphcore.physics.damping import bin_means, damp_zones  # noqa: E402
 from sphcore.units import nu_cgs_to_code  # noqa: E402
 
 
@@ -28,26 +29,22 @@ def zone_torques(ds, dt=1e-4):
     """{interpolation: (dL/dt inner zone, dL/dt outer zone)} and the config of the restart."""
     cfg = validate(yaml.safe_load(ds.attrs["config"]))
     d = cfg["disc"]
+    damping = RunParams.from_config(cfg).damping
     own = ds.gas_buffer.values == 0
     x, y, vx, vy, m, h = (ds[f"gas_{k}"].values[own] for k in ("x", "y", "vx", "vy", "m", "h"))
     x0, y0, m_star = float(ds.body_x[0]), float(ds.body_y[0]), float(ds.body_m[0])
     dx, dy = x - x0, y - y0
-    r = np.hypot(dx, dy)
-    vphi = (dx * vy - dy * vx) / r
-    vr = (dx * vx + dy * vy) / r
-    n_bins = max(20, int((d["r_out"] - d["r_in"]) / (0.25 * float(np.median(h)))))
     out = {}
-    for name, q in (("linear", vphi), ("keplerian", vphi * np.sqrt(r / m_star))):
-        tab_r, tab_v = radial_table(r, q, m, d["r_in"], d["r_out"], n_bins)
-        tab_vr = radial_table(r, vr, m, d["r_in"], d["r_out"], n_bins)[1]
+    for name, keplerian in (("linear", False), ("keplerian", True)):
+        tab_r, tab_v, tab_vr = bin_means(dx, dy, vx, vy, m, h, damping, m_star if keplerian else None)
         rates = []
         for w_in, w_out in ((d["damping_in"], 0.0), (0.0, d["damping_out"])):
             ux, uy = vx.copy(), vy.copy()
             damp_zones(x, y, ux, uy, x0, y0, m_star, d["r_in"], w_in, d["r_out"], w_out, tab_r, tab_v, dt,
-                       d["damping_time"], tab_vr, name == "keplerian")
+                       d["damping_time"], tab_vr, keplerian)
             rates.append(float(np.sum(m * (dx * (uy - vy) - dy * (ux - vx)))) / dt)
         out[name] = rates
-    return out, cfg, (r, m, m_star)
+    return out, cfg, (np.hypot(dx, dy), m, m_star)
 
 
 def main():
@@ -66,7 +63,8 @@ def main():
     for rc in (d["r_in"] + 0.5 * d["damping_in"], d["r_in"] + d["damping_in"], d["r_out"] - 0.5 * d["damping_out"]):
         sel = np.abs(r - rc) < 0.1
         sigma = m[sel].sum() / (np.pi * ((rc + 0.1) ** 2 - (rc - 0.1) ** 2))
-        print(f"  viscous couple 3 pi nu Sigma r^2 Omega at {rc:.2f} AU: {3 * np.pi * nu * sigma * rc ** 2 * np.sqrt(m_star / rc ** 3):.3e}")
+        couple = 3 * np.pi * nu * sigma * rc ** 2 * np.sqrt(m_star / rc ** 3)
+        print(f"  viscous couple 3 pi nu Sigma r^2 Omega at {rc:.2f} AU: {couple:.3e}")
 
 
 if __name__ == "__main__":

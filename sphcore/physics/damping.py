@@ -80,20 +80,12 @@ def damp_zones(x, y, vx, vy, x0, y0, m_star, r_in, w_in, r_out, w_out, tab_r, ta
         f = math.exp(-dt * ramp / tau)
         vr = (vx[i] * dx + vy[i] * dy) / r
         vp = (dx * vy[i] - dy * vx[i]) / r
-        if keplerian:
-            v_k = math.sqrt(m_star / r)
-            if r < tab_r[0]:
-                vp0 = tab_v[0] * v_k
-            elif r > tab_r[-1]:
-                vp0 = tab_v[-1] * v_k
-            else:
-                vp0 = table_value(r, tab_r, tab_v) * v_k
-        elif r < tab_r[0]:     # beyond the table: its end value, scaled as Kepler
-            vp0 = tab_v[0] * math.sqrt(tab_r[0] / r)
+        if r < tab_r[0]:     # beyond the table: its end value, scaled as Kepler
+            vp0 = tab_v[0] * (math.sqrt(m_star / r) if keplerian else math.sqrt(tab_r[0] / r))
         elif r > tab_r[-1]:
-            vp0 = tab_v[-1] * math.sqrt(tab_r[-1] / r)
+            vp0 = tab_v[-1] * (math.sqrt(m_star / r) if keplerian else math.sqrt(tab_r[-1] / r))
         else:
-            vp0 = table_value(r, tab_r, tab_v)
+            vp0 = table_value(r, tab_r, tab_v) * (math.sqrt(m_star / r) if keplerian else 1.0)
         vr0 = 0.0
         if tab_vr.size:
             if r < tab_r[0]:
@@ -128,11 +120,15 @@ def target_table(gas, bodies, damping):
 
 
 def _mean_tables(gas, bodies, damping, m_star=None):
-    """(bin radii, mean v_phi, mean v_r): mass-weighted means of the disc's own particles in radial
-    bins of a quarter of their median h over (r_in, r_out); with m_star, the mean of v_phi / v_K
-    in place of v_phi."""
-    x, y, vx, vy, m, h = gas.own("x", "y", "vx", "vy", "m", "h")   # not the held annuli of `buffers.py`
-    dx, dy = x - bodies.x[0], y - bodies.y[0]
+    """`bin_means` of the disc's own particles (not the held annuli of `buffers.py`) about the star."""
+    x, y, vx, vy, m, h = gas.own("x", "y", "vx", "vy", "m", "h")
+    return bin_means(x - bodies.x[0], y - bodies.y[0], vx, vy, m, h, damping, m_star)
+
+
+def bin_means(dx, dy, vx, vy, m, h, damping, m_star=None):
+    """(bin radii, mean v_phi, mean v_r) of the mean target: mass-weighted means of the particles
+    at (dx, dy) from the star in radial bins of a quarter of their median h over (r_in, r_out);
+    with m_star, the mean of v_phi / v_K in place of v_phi (disc.damping_interpolation: keplerian)."""
     r = np.hypot(dx, dy)
     vphi = (dx * vy - dy * vx) / r
     if m_star is not None:
