@@ -19,7 +19,7 @@ from .physics import buffers
 from .state import BODY_FIELDS, BUFFER_FIELDS, GAS_FIELDS, Bodies, Gas
 
 # counters stored as attributes of the same name
-_COUNTERS = ("updates", "woken", "evaluations", "gradient_rows", "sort_phase")
+_COUNTERS = ("updates", "woken", "evaluations", "gradient_rows", "sort_phase", "split")
 # the run loop's CPU and wall seconds, summed over every attempt of the run (driver.run)
 _TIMES = ("cpu_seconds", "wall_seconds")
 

@@ -63,6 +63,12 @@ DEFAULTS = {
                                                       "state's v_phi,0(r) and v_r = 0 (initial), or the current azimuthal "
                                                       "mean of v_r and v_phi in each radial bin (mean: damps the waves "
                                                       "and passes the mean flow)"),
+        "split_h_over_H": (0.0, float, "particle splitting (physics/splitting.py): after each step a disc particle "
+                                       "whose h/H exceeds this is split into two of half its mass, side by side "
+                                       "along its orbit (the drained inner disc keeps its resolution); 0: never"),
+        "split_mass_min": (0.125, float, "the lightest half a split may make, in units of the initial mean particle "
+                                         "mass disc.mass / disc.n_particles (at most 1/this as many particles per "
+                                         "unit mass)"),
         "damping_interpolation": (("linear", "keplerian"), str,
                                   "how the zones' target v_phi is interpolated between its radial bins: linear in "
                                   "v_phi (the chord lies above the convex v_K ~ r^-1/2 by ~(3/32)(dr/r)^2 v_K "
@@ -312,7 +318,8 @@ def _check_physics(cfg):
         _positive(cfg, field)
     for field in ("viscosity.nu", "viscosity.bulk_f", "viscosity.xsph_x", "viscosity.mg_alpha",
                   "viscosity.mg_beta", "viscosity.rav_alpha", "viscosity.rav_beta", "viscosity.rav_eta_crit",
-                  "disc.damping_in", "disc.damping_out", "disc.buffer", "disc.max_h_over_H", "gravity.delta",
+                  "disc.damping_in", "disc.damping_out", "disc.buffer", "disc.max_h_over_H", "disc.split_h_over_H",
+                  "gravity.delta",
                   "output.t_ref_radius",
                   "output.profile_r_min", "output.profile_r_max"):
         _positive(cfg, field, allow_zero=True)
@@ -393,6 +400,9 @@ def _check_physics(cfg):
                          cfg["eos"]["h_over_r"], d["max_h_over_H"])
             except ValueError as exc:
                 raise ConfigError(f"disc.{exc}") from None
+        if not 0.0 < d["split_mass_min"] <= 0.5:
+            raise ConfigError(f"disc.split_mass_min: must be in (0, 0.5] (a half of an initial particle is 0.5), got "
+                              f"{d['split_mass_min']!r}")
         for edge in ("inner_edge", "outer_edge"):
             mode = d[edge]
             if mode in ("held", "free"):

@@ -14,6 +14,7 @@ import numpy as np
 from . import config as config_mod, units
 from .initial import MassLaw, buffer_extent, mass_law, power_law_sigma0
 from .mfm.hydro import MfmParams
+from .physics.splitting import Split
 from .physics.viscosity import ViscositySwitches, switches_from_config
 
 
@@ -163,6 +164,7 @@ class RunParams:
     mfm: MfmParams | None = None  # the MFM scheme family (mfm.enabled) in place of the SPH force terms
     indirect: bool = False   # the indirect term of the star-centred frame (gravity.indirect; fixed planets only)
     edges: Edges | None = None   # the disc's boundary conditions where it has held annuli
+    split: Split | None = None   # particle splitting (disc.split_h_over_H > 0; physics/splitting.py)
 
     @property
     def n_planets(self):
@@ -227,7 +229,16 @@ class RunParams:
                                  edge_central=c["mfm"]["edge_faces"] == "central",
                                  single=c["mfm"]["pair_precision"] == "float32")
                    if c["mfm"]["enabled"] else None,
-                   indirect=c["gravity"]["indirect"], edges=edges_from_config(c))
+                   indirect=c["gravity"]["indirect"], edges=edges_from_config(c), split=_split(c))
+
+
+def _split(c):
+    """The `Split` of a disc run with disc.split_h_over_H > 0, else None."""
+    d = c["disc"]
+    if c["setup"] != "disc" or d["split_h_over_H"] <= 0.0:
+        return None
+    return Split(h_over_H=d["split_h_over_H"], m_min=d["split_mass_min"] * d["mass"] / d["n_particles"],
+                 h_over_r=c["eos"]["h_over_r"])
 
 
 def _time_unit(c):

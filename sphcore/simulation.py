@@ -31,7 +31,7 @@ from . import checkpoint, config as config_mod, driver, failure, initial, integr
 from .derivs import direct, evaluate
 from .failure import SimulationError  # noqa: F401  (part of the API: raised by every failing run)
 from .params import RunParams, edge_buffers, law_from_config
-from .physics import buffers, damping, sinks
+from .physics import buffers, damping, sinks, splitting
 from .recorder import Recorder
 from .state import Bodies, Counters, Gas, Ledger
 from .workspace import Workspace
@@ -187,6 +187,13 @@ class Simulation:
         edges = self.params.edges
         if edges is not None and edges.any_follow:   # the held annuli's Sigma after the disc's edges
             self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference, self.lz_ledger)
+        if self.params.split is not None:   # the halves enter the neighbour structure: all evaluated anew
+            k, self.next_pid = splitting.split(self.gas, self.bodies.x[0], self.bodies.y[0], self.params.split,
+                                               self.next_pid)
+            if k:
+                self.counters.split += k
+                self.evaluate(self.gas.vx, self.gas.vy, self.gas.sigma)
+                self.integrator.start(self)
         for hook in self.hooks.on_step:
             hook(self)
 

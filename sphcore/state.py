@@ -227,6 +227,7 @@ class Counters:
     woken: int = 0            # individual steps: particles woken by a faster neighbour
     gradient_rows: int = 0    # individual steps: rows of the gradient pass (Derivs.rows)
     sort_phase: int = 0       # global steps: evaluations since the last Hilbert sort, modulo sph.sort_every
+    split: int = 0            # particles split in two (disc.split_h_over_H; physics/splitting.py)
     # CPU and wall time of the run loop, summed over every attempt (resumes included); not work,
     # so two runs that did the same work compare equal whatever they took
     cpu_seconds: float = field(default=0.0, compare=False)

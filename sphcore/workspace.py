@@ -4,8 +4,9 @@
 A `Workspace` hands out named buffers: `array(name, n)` is a view of the first n rows of a
 buffer that is allocated the first time, and again only when n exceeds its capacity (then with
 `GROWTH` headroom, so a size that fluctuates from step to step, like the candidate lists,
-settles after a few steps). The particle count only falls during a run (accretion, open
-boundaries), so after the first step nothing is allocated. `spare(name, a)` is the other half of
+settles after a few steps). The particle count falls during a run (accretion, open
+boundaries), so after the first step nothing is allocated, unless particles are split
+(disc.split_h_over_H), when the buffers grow with the count. `spare(name, a)` is the other half of
 a double buffer: the Hilbert reordering gathers each particle field into the buffer that the
 field does not occupy.
 
