@@ -16,8 +16,8 @@ s the mean spacing of particles of mass m/2 at the parent's Sigma, and each with
 velocity rotated by its own +-delta (the same v_r and v_phi). Mass is conserved exactly, and
 so are each half's r, |v|, v_r and v_phi, hence the angular momentum m r v_phi and the kinetic
 and potential energy of the pair; the linear momentum changes by (cos delta - 1) m v, second
-order in delta (Kitsionas & Whitworth 2002 split SPH particles the same way in spirit; GIZMO
-splits MFM cells into two along a chosen axis). A split half keeps the parent's Sigma, rung and
+order in delta (Kitsionas & Whitworth 2002 refine SPH particles by splitting them too; this is
+the simplest split a thin Keplerian disc allows). A split half keeps the parent's Sigma, rung and
 held-annulus fields, and gets a new particle id; the step then re-evaluates every particle,
 since the halves enter the neighbour structure the next step reads (`Simulation.step`).
 
