@@ -189,7 +189,7 @@ class Simulation:
             self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference, self.lz_ledger)
         if self.params.split is not None:   # the halves enter the neighbour structure: all evaluated anew
             k, self.next_pid = splitting.split(self.gas, self.bodies.x[0], self.bodies.y[0], self.params.split,
-                                               self.next_pid)
+                                               self.next_pid, self.ws)
             if k:
                 self.counters.split += k
                 self.evaluate(self.gas.vx, self.gas.vy, self.gas.sigma)

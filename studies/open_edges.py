@@ -129,7 +129,7 @@ def table(runs, orbit, curves):
             f"{d['damping_in']:g}/{d['damping_out']:g} AU"
         edges += f", h/H <= {d['max_h_over_H']:g}" if d["max_h_over_H"] else ""
         edges += f", split above h/H {d['split_h_over_H']:g} to {d['split_mass_min']:g} m0" \
-            if d.get("split_h_over_H") else ""
+            if d["split_h_over_H"] else ""
         edges += f", {cfg['sph']['n_neighbours']} nb" if cfg["sph"]["n_neighbours"] != 60 else ""
         edges += ", central edge faces" if cfg["mfm"]["edge_faces"] == "central" else ""
         x, f_in, f_out = curves(cfg)

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from ..workspace import NullWorkspace
+
 
 @dataclass(frozen=True)
 class Split:
@@ -52,13 +54,18 @@ def split_candidates(x, y, h, m, held, x0, y0, h_over_r, h_over_H, m_min, out):
     return out.sum()
 
 
-def split(gas, x0, y0, split_params, next_pid):
+def split(gas, x0, y0, split_params, next_pid, ws=None):
     """Split the particles that `split_candidates` marks (module docstring), in place of `gas`'s
     fields: each parent row becomes the half at phi + delta, and the other half is appended.
-    Returns (number split, next free particle id)."""
+    ws: the run's `Workspace`, whose buffers hold the marks of this test made every step (None: new
+    arrays). Returns (number split, next free particle id)."""
     n = gas.n
-    held = gas.buffer if gas.buffer is not None else np.zeros(n, dtype=np.uint8)
-    mark = np.empty(n, dtype=np.uint8)
+    ws = ws if ws is not None else NullWorkspace()
+    held = gas.buffer
+    if held is None:
+        held = ws.array("split_held", n, dtype=np.uint8)
+        held[:] = 0
+    mark = ws.array("split_mark", n, dtype=np.uint8)
     k = int(split_candidates(gas.x, gas.y, gas.h, gas.m, held, x0, y0, split_params.h_over_r, split_params.h_over_H,
                              split_params.m_min, mark))
     if k == 0:
