@@ -3,7 +3,7 @@
 Docs: docs/results.md, "Migration (Figs. 5, 6)": the resolution study.
 
     NUMBA_NUM_THREADS=1 python studies/migration_resolution.py run --n 16000 [--scheme mfm]
-        [--relax 100] [--years 5000] [--every 100] [--branches fixed,growing,none] [--name LABEL]
+        [--relax 100] [--years 5000] [--every 100] [--branches fixed,growing,none] [--seed 1] [--name LABEL]
     python studies/migration_resolution.py table [--at 1000,3000,5000]
     python studies/migration_resolution.py plot FILE.png     (a, the accreted mass, the disc mass and
                                                              the CPU against t, one panel row per branch)
@@ -70,18 +70,19 @@ def rebase_scheme(cfg, scheme):
     return out
 
 
-def configs(n, scheme):
-    """(relaxation config, {branch: release config}) of the profile's migration runs at N = n."""
+def configs(n, scheme, seed=1):
+    """(relaxation config, {branch: release config}) of the profile's migration runs at N = n,
+    the initial lattice's ring phases drawn with `seed` (disc.seed)."""
     from sphcore.config import validate
     config = {**yaml.safe_load((ROOT / "params" / "study.yaml").read_text()), "profile": "figures"}
     runs = study.Study(config, ROOT).compose(validate)
     quiet = {"map_times": [], "progress_every": 1e9, "checkpoint_every": 1e9}
-    relax = study.deep_merge(runs.run_config("migration_relax")["cfg"], {"disc": {"n_particles": n}})
+    relax = study.deep_merge(runs.run_config("migration_relax")["cfg"], {"disc": {"n_particles": n, "seed": seed}})
     relax = rebase_scheme(relax, scheme)
     relax["output"] = {**relax["output"], **quiet}
     branches = {}
     for branch, accretion in (("fixed", "fixed"), ("growing", "growing"), ("none", "none")):
-        cfg = study.deep_merge(runs.run_config("migration_fixed")["cfg"], {"disc": {"n_particles": n}})
+        cfg = study.deep_merge(runs.run_config("migration_fixed")["cfg"], {"disc": {"n_particles": n, "seed": seed}})
         cfg = rebase_scheme(cfg, scheme)
         cfg["planets"] = [{**cfg["planets"][0], "accretion": accretion}]
         cfg["output"] = {**cfg["output"], **quiet}
@@ -113,8 +114,8 @@ def sample(sim, t_years, cpu, cpu_relax, m0, acc_prev, t_prev):
 def run(args):
     from sphcore import units
     from sphcore.simulation import Simulation
-    relax_cfg, branch_cfgs = configs(args.n, args.scheme)
-    name = args.name or f"{args.scheme}{args.n // 1000}k"
+    relax_cfg, branch_cfgs = configs(args.n, args.scheme, args.seed)
+    name = args.name or f"{args.scheme}{args.n // 1000}k" + (f"_s{args.seed}" if args.seed != 1 else "")
     out_path = Path(args.out)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     # the relaxation's end state, kept beside the output so that further branches start from it
@@ -259,6 +260,9 @@ def main():
     r.add_argument("--years", type=float, default=5000.0)
     r.add_argument("--every", type=float, default=100.0)
     r.add_argument("--branches", default="fixed,growing,none")
+    r.add_argument("--seed", type=int, default=1,
+                   help="disc.seed, the initial lattice's ring phases: a second seed tells a resolution "
+                        "trend from the lattice's scatter (name suffix _sSEED)")
     r.add_argument("--name", default="")
     t = sub.add_parser("table")
     t.add_argument("--at", default="1000,3000,5000")
