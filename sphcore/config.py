@@ -19,7 +19,7 @@ class ConfigError(ValueError):
 
 
 # The boundary conditions of a disc edge (`physics/buffers.py`), the first the default.
-EDGE_MODES = ("held", "free", "zero_torque", "follow", "outflow")
+EDGE_MODES = ("held", "free", "zero_torque", "follow", "outflow", "conveyor")
 
 # Each leaf: (default, type, comment). Types: float, int, bool, str, or a tuple of allowed strings.
 DEFAULTS = {
@@ -57,7 +57,9 @@ DEFAULTS = {
                                         "at Sigma_0 that pass the viscous torque (held), none (free, the paper's), "
                                         "held annuli at Sigma_0 that pass no viscous stress (zero_torque), held annuli "
                                         "whose Sigma follows the disc's edge annulus (follow), or both (outflow: the "
-                                        "zero-torque open edge); all but free need disc.buffer > 0 (0: both edges free)"),
+                                        "zero-torque open edge), or held annuli that pass no viscous stress and move with the disc's "
+                                        "mean radial flow at the edge, which the gas crossing the edge joins (conveyor); all "
+                                        "but free need disc.buffer > 0 (0: both edges free)"),
         "outer_edge": (EDGE_MODES, str, "the outer boundary's condition (as disc.inner_edge)"),
         "damping_target": (("initial", "mean"), str, "what the damping zones relax the velocity to: the starting "
                                                       "state's v_phi,0(r) and v_r = 0 (initial), or the current azimuthal "
@@ -410,13 +412,16 @@ def _check_physics(cfg):
             if not d["buffer"]:
                 raise ConfigError(f"disc.{edge}: {mode!r} needs held annuli beyond the edge: set disc.buffer > 0 "
                                   "(initial smoothing lengths; the mfm preset has 2.5)")
-            if mode in ("zero_torque", "outflow") and not cfg["mfm"]["enabled"]:
+            if mode in ("zero_torque", "outflow", "conveyor") and not cfg["mfm"]["enabled"]:
                 raise ConfigError(f"disc.{edge}: {mode!r} (no viscous stress through the edge) is implemented in the "
                                   "MFM passes only: use scheme mfm (mfm.enabled: true)")
-            if mode in ("follow", "outflow") and d["damping_target"] == "initial" and \
+            if mode in ("follow", "outflow", "conveyor") and d["damping_target"] == "initial" and \
                     d["damping_in" if edge == "inner_edge" else "damping_out"] > 0.0:
                 raise ConfigError(f"disc.{edge}: {mode!r} passes the disc's flow, which a damping zone relaxing to the "
                                   "initial state stops: set disc.damping_target: mean, or the zone's width to 0")
+            if mode == "conveyor" and cfg["output"]["lz_budget"]:
+                raise ConfigError(f"disc.{edge}: 'conveyor' moves its annulus and drops it at the far side, which "
+                                  "output.lz_budget does not book: set output.lz_budget: false, or another edge")
         if d["boundary_out"] and d["boundary_out"] < d["r_out"]:
             raise ConfigError(f"disc.boundary_out: must be >= disc.r_out, got {d['boundary_out']} < {d['r_out']}")
         r_in, r_out = d["r_in"], d["r_out"]

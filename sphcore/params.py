@@ -65,6 +65,8 @@ class Edges:
     torque_out: bool
     follow_in: bool          # the annulus's Sigma follows the disc's edge annulus (follow, outflow)
     follow_out: bool
+    conveyor_in: bool        # the annulus moves with the edge's mean radial flow, gas crossing the edge joins it
+    conveyor_out: bool
     r_in: float              # the disc's edges [AU] (disc.r_in, r_out)
     r_out: float
     window_in: float         # width [AU] of the disc's edge annulus that the held Sigma follows: the held
@@ -76,6 +78,19 @@ class Edges:
     @property
     def any_follow(self):
         return self.follow_in or self.follow_out
+
+    @property
+    def any_conveyor(self):
+        return self.conveyor_in or self.conveyor_out
+
+    @property
+    def far_in(self):
+        """The inner annulus's far side [AU] (where a conveyor drops its particles)."""
+        return self.r_in - self.window_in
+
+    @property
+    def far_out(self):
+        return self.r_out + self.window_out
 
     @property
     def stress_mask(self):
@@ -101,6 +116,7 @@ def edges_from_config(c: dict) -> Edges | None:
     return Edges(inner=d["inner_edge"], outer=d["outer_edge"],
                  torque_in=d["inner_edge"] in ("held", "follow"), torque_out=d["outer_edge"] in ("held", "follow"),
                  follow_in=d["inner_edge"] in ("follow", "outflow"), follow_out=d["outer_edge"] in ("follow", "outflow"),
+                 conveyor_in=d["inner_edge"] == "conveyor", conveyor_out=d["outer_edge"] == "conveyor",
                  r_in=d["r_in"], r_out=d["r_out"], window_in=d["r_in"] - lo, window_out=hi - d["r_out"],
                  law=law, sigma0=power_law_sigma0(d["mass"], d["r_in"], d["r_out"], d["sigma_slope"]),
                  slope=d["sigma_slope"])
@@ -115,7 +131,7 @@ def edge_buffers(d: dict) -> tuple:
 def removal_radius(mode: str, edge: float, far_side: float) -> float:
     """Where a disc particle leaves the run at an edge: at the far side of a held annulus that
     passes the viscous stress (held, follow: the disc continues into it), else at the edge
-    itself (free; zero_torque and outflow, whose annulus only stands in for the gas beyond)."""
+    itself (free; zero_torque, outflow and conveyor, whose annulus only stands in for the gas beyond)."""
     return far_side if mode in ("held", "follow") else edge
 
 

@@ -22,6 +22,7 @@ and `timer` (per-pass timing).
 """
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 
@@ -68,6 +69,7 @@ class Simulation:
         self.damping_table = None      # target (r, v_phi) of the wave-damping zones (`physics/damping.py`)
         self.edge_reference = None     # (M_in, M_out) of the disc's edge annuli at the start (`buffers.follow`)
         self.edge_scale = (1.0, 1.0)   # the held annuli's Sigma over Sigma_0 at a follow / outflow edge
+        self.edge_drift = (math.nan, math.nan)   # a conveyor annulus's radial speed [code] (`buffers.convey`)
         self.ledger = Ledger()
         # output.lz_budget: the ledger that books the L_z the method does not conserve (`Ledger`)
         self.lz_ledger = self.ledger if cfg["output"]["lz_budget"] else None
@@ -148,6 +150,8 @@ class Simulation:
         if g.buffer is not None and g.b_r is None:   # a new run with held annuli: their orbits
             d = self.cfg["disc"]
             buffers.set_orbits(g, self.bodies, self.t, self.params.m_star, self.params.h_over_r, d["sigma_slope"])
+        if g.buffer is not None and g.b_vr is None:   # a restart file from before the conveyor edge
+            g.b_vr = np.zeros(g.n)
         self.evaluate(g.vx, g.vy, g.sigma, resume=not fresh)
         if fresh and self.params.equilibrium_start != "none":
             self._equilibrium_start()
@@ -187,6 +191,9 @@ class Simulation:
         edges = self.params.edges
         if edges is not None and edges.any_follow:   # the held annuli's Sigma after the disc's edges
             self.edge_scale = buffers.follow(self.gas, self.bodies, edges, self.edge_reference, self.lz_ledger)
+        if edges is not None and edges.any_conveyor:   # the conveyor annuli move with the edges' flow
+            self.edge_drift = buffers.convey(self.gas, self.bodies, edges, self.t, self.t - t0, self.params.m_star,
+                                             self.params.h_over_r)
         if self.params.split is not None:   # the halves enter the neighbour structure: all evaluated anew
             k, self.next_pid = splitting.split(self.gas, self.bodies.x[0], self.bodies.y[0], self.params.split,
                                                self.next_pid, self.ws)

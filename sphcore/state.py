@@ -26,7 +26,7 @@ from .sph.neighbours import hilbert_order
 
 GAS_FIELDS = ("x", "y", "vx", "vy", "m", "sigma", "h", "ax", "ay", "dsigma", "xsph_x", "xsph_y", "pid")
 CYCLE_FIELDS = ("rung", "t0", "t1")   # individual steps: rung of the next step; step [t0, t1] in ticks
-BUFFER_FIELDS = ("buffer", "b_r", "b_omega", "b_phase", "b_sigma")   # held annuli (`physics/buffers.py`)
+BUFFER_FIELDS = ("buffer", "b_r", "b_omega", "b_phase", "b_sigma", "b_vr")   # held annuli (`physics/buffers.py`)
 BODY_FIELDS = ("x", "y", "vx", "vy", "m", "ax", "ay", "accreted")
 
 

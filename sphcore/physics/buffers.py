@@ -40,6 +40,7 @@ def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
     gas.b_omega = np.where(held, omega, 0.0)
     gas.b_phase = np.where(held, np.arctan2(dy, dx) - omega * t, 0.0)
     gas.b_sigma = np.where(held, gas.sigma, 0.0)
+    gas.b_vr = np.zeros(gas.n)
 
 
 @njit(parallel=True, cache=True)
@@ -55,10 +56,10 @@ def hold_sigma(gas, sigma):
 
 
 @njit(parallel=True, cache=True)
-def _held_orbits(buffer, r0, om, ph, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
+def _held_orbits(buffer, r0, om, ph, vr, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
     """Positions and velocities of the held particles on their orbits at time t (`hold`), into
     x, y, vx, vy and, if ux.size, ux, uy (the same expressions as numpy's, in the same order:
-    bitwise numpy's)."""
+    bitwise numpy's); vr: a conveyor annulus's radial velocity (`convey`), added where not 0."""
     for i in prange(buffer.size):
         if buffer[i] == 0:
             continue
@@ -69,6 +70,9 @@ def _held_orbits(buffer, r0, om, ph, x0, y0, vx0, vy0, t, x, y, vx, vy, ux, uy):
         y[i] = y0 + r0[i] * s
         vx[i] = vx0 - r0[i] * om[i] * s
         vy[i] = vy0 + r0[i] * om[i] * c
+        if vr[i] != 0.0:
+            vx[i] += vr[i] * c
+            vy[i] += vr[i] * s
         if ux.size:
             ux[i] = vx[i]
             uy[i] = vy[i]
@@ -96,7 +100,7 @@ def hold(gas, bodies, t, vel=(), ledger=None):
     none = np.empty(0)
     pairs = list(vel) or [(none, none)]
     for ux, uy in pairs:
-        _held_orbits(gas.buffer, gas.b_r, gas.b_omega, gas.b_phase, float(bodies.x[0]), float(bodies.y[0]),
+        _held_orbits(gas.buffer, gas.b_r, gas.b_omega, gas.b_phase, gas.b_vr, float(bodies.x[0]), float(bodies.y[0]),
                      float(bodies.vx[0]), float(bodies.vy[0]), float(t), gas.x, gas.y, gas.vx, gas.vy, ux, uy)
     hold_sigma(gas, gas.sigma)
     if ledger is not None:
@@ -113,7 +117,10 @@ def hold(gas, bodies, t, vel=(), ledger=None):
 #                Sigma_held(r, t) = s(t) Sigma_0(r), s(t) = M_w(t) / M_w(0) (`edge_masses`), like the
 #                zero-gradient ghost cells of a grid code's outflow boundary; torque passed; removed at
 #                the far side;
-#   outflow      follow and zero_torque: the zero-torque open edge; removed at the edge.
+#   outflow      follow and zero_torque: the zero-torque open edge; removed at the edge;
+#   conveyor     no viscous stress through the edge, and the annulus moves with the disc's mean radial
+#                flow at the edge (`convey`); a disc particle crossing the edge leaves the disc and
+#                joins the annulus with its mass, Sigma and h (`join`); dropped at the far side.
 
 
 def assign_edges(gas, bodies, r_in, r_out):
@@ -181,3 +188,81 @@ def stress_weights(gas, edges, out):
     if not edges.torque_out:
         out[gas.buffer == OUTER] = 0.0
     return out
+
+
+# ---------------------------------------------------------------- the conveyor edge
+def edge_flow(gas, bodies, edges):
+    """(v_in, v_out): the mass-weighted mean radial velocity of the disc's own particles in each
+    edge annulus, with the ramp weights of `edge_masses`, clipped to the direction out of the
+    disc (v_in <= 0, v_out >= 0): the speed at which a conveyor annulus moves."""
+    own = gas.buffer == 0
+    dx, dy = gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0]
+    r = np.hypot(dx, dy)
+    v_r = ((gas.vx[own] - bodies.vx[0]) * dx + (gas.vy[own] - bodies.vy[0]) * dy) / r
+    m = gas.m[own]
+    w_in = m * np.clip(1.0 - (r - edges.r_in) / edges.window_in, 0.0, 1.0) * (r >= edges.r_in)
+    w_out = m * np.clip(1.0 - (edges.r_out - r) / edges.window_out, 0.0, 1.0) * (r <= edges.r_out)
+    v_in = float(np.dot(w_in, v_r) / w_in.sum()) if w_in.sum() > 0.0 else 0.0
+    v_out = float(np.dot(w_out, v_r) / w_out.sum()) if w_out.sum() > 0.0 else 0.0
+    return min(v_in, 0.0), max(v_out, 0.0)
+
+
+def convey(gas, bodies, edges, t, dt, m_star, h_over_r):
+    """Move each conveyor annulus over dt with its edge's mean flow (`edge_flow`), the way a grid
+    code's zero-gradient ghost cells copy the last cell's velocity: a held particle's radius
+    b_r += v dt, its angular velocity the pressure-corrected equilibrium at the new radius (its
+    angle at t kept), b_vr = v (the radial velocity `hold` gives it, so the faces between the
+    disc and the annulus see no jump of v_r). Without it the annulus stands still, and the gas
+    that the viscous torque drives in has to push into a wall of particles that do not move.
+    Returns (v_in, v_out), NaN at an edge that is no conveyor."""
+    flows = edge_flow(gas, bodies, edges)
+    out = []
+    for code, on, v in ((INNER, edges.conveyor_in, flows[0]), (OUTER, edges.conveyor_out, flows[1])):
+        if not on:
+            out.append(math.nan)
+            continue
+        rows = np.flatnonzero(gas.buffer == code)
+        angle = gas.b_phase[rows] + gas.b_omega[rows] * t
+        r0 = gas.b_r[rows] + v * dt
+        omega = equilibrium_v_phi(r0, m_star, h_over_r, -float(edges.slope), True) / r0
+        gas.b_r[rows] = r0
+        gas.b_omega[rows] = omega
+        gas.b_phase[rows] = angle - omega * t
+        gas.b_vr[rows] = v
+        out.append(v)
+    return tuple(out)
+
+
+def join(gas, bodies, edges, code, t, m_star, h_over_r):
+    """The disc particles that crossed a conveyor edge (removal code 1 inner, 2 outer) join its
+    annulus instead of leaving the run: held from now on at their radius, angle, Sigma and h,
+    with the pressure-corrected equilibrium rotation and their own radial velocity (clipped out
+    of the disc) until the next `convey` sets the annulus's. Their code is cleared (they stay);
+    returns the mass that joined each annulus (m_in, m_out), which has left the disc."""
+    masses = []
+    dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
+    for value, on, sign in ((1, edges.conveyor_in, -1.0), (2, edges.conveyor_out, 1.0)):
+        rows = np.flatnonzero(code == value) if on else np.empty(0, dtype=np.int64)
+        if rows.size == 0:
+            masses.append(0.0)
+            continue
+        r0 = np.hypot(dx[rows], dy[rows])
+        v_r = ((gas.vx[rows] - bodies.vx[0]) * dx[rows] + (gas.vy[rows] - bodies.vy[0]) * dy[rows]) / r0
+        omega = equilibrium_v_phi(r0, m_star, h_over_r, -float(edges.slope), True) / r0
+        gas.buffer[rows] = INNER if value == 1 else OUTER
+        gas.b_r[rows] = r0
+        gas.b_omega[rows] = omega
+        gas.b_phase[rows] = np.arctan2(dy[rows], dx[rows]) - omega * t
+        gas.b_sigma[rows] = gas.sigma[rows]
+        gas.b_vr[rows] = np.maximum(sign * v_r, 0.0) * sign
+        code[rows] = 0
+        masses.append(float(gas.m[rows].sum()))
+    return tuple(masses)
+
+
+def past_far_side(gas, edges):
+    """Held particles of a conveyor annulus that have passed its far side (b_r < r_in - window_in,
+    or > r_out + window_out): a boolean mask."""
+    inner = edges.conveyor_in & (gas.buffer == INNER) & (gas.b_r < edges.far_in)
+    outer = edges.conveyor_out & (gas.buffer == OUTER) & (gas.b_r > edges.far_out)
+    return inner | outer

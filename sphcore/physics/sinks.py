@@ -10,7 +10,9 @@
   their mass recorded per boundary, so that disc + accreted + lost = initial to round-off.
   With held annuli beyond the boundaries (`buffers.py`) a particle is removed at their far
   side, but its mass counts as lost once it has crossed the boundary on the disc's side
-  (`mass_split`): the records' disc mass is what lies between the disc's boundaries.
+  (`mass_split`): the records' disc mass is what lies between the disc's boundaries. At a
+  conveyor edge a crossing particle leaves the disc (its mass counted as lost) but stays as a
+  held particle of the moving annulus until it passes the annulus's far side (`buffers.join`).
 """
 import math
 
@@ -18,8 +20,10 @@ import numpy as np
 
 from ..analytic import eggleton_roche_radius
 from ..pointwise import boundary_codes, indices_of, mark_within
+from . import buffers
 
-HELD = 255   # removal code of a held particle while the accretion zones are marked (never removed)
+HELD = 255      # removal code of a held particle while the accretion zones are marked (never removed)
+DROPPED = 254   # removal code of a conveyor annulus's held particle past its far side (`buffers.convey`)
 
 
 def roche_radii(params, bodies):
@@ -56,7 +60,7 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
     evaluation's results, whose per-particle arrays are compacted with the particles (the next
     timestep reads them with gas.h, gas.ax, gas.ay). on_removal: callables f(code), called
     with the removal code of every particle (0 kept, 1 inner boundary, 2 outer, 2 + k accreted
-    by planet k) before anything is changed."""
+    by planet k, DROPPED a conveyor's held particle past its far side) before anything is changed."""
     n = gas.n
     vx_now, vy_now = vel if vel is not None else (gas.vx, gas.vy)
     code = ws.array("removal_code", n, dtype=np.uint8)
@@ -78,6 +82,13 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
     removed += len(zones)
     if held is not None:
         code[held] = 0
+    edges = params.edges
+    if edges is not None and edges.any_conveyor:   # the crossers join the annulus; its far side drops it
+        m_in, m_out = buffers.join(gas, bodies, edges, code, t, params.m_star, params.h_over_r)
+        ledger.lost_inner += m_in
+        ledger.lost_outer += m_out
+        code[buffers.past_far_side(gas, edges)] = DROPPED
+        removed = int(np.count_nonzero(code))
     if not removed:
         return 0
     for hook in on_removal:

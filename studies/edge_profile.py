@@ -1,0 +1,77 @@
+"""A planet-free disc's surface density next to its inner edge against the 1D viscous disc.
+
+Docs: docs/stability.md, "The conveyor edge".
+
+    python studies/edge_profile.py RESTART.nc [RESTART2.nc ...] [--r-max 2.5] [--dr 0.1]
+
+For each restart file (`quiet_disc.py --checkpoint DIR`, or a run's own), the azimuthal mass
+of the disc's own particles (the held annuli left out) in radial bins of --dr from disc.r_in
+to --r-max, as Sigma / Sigma_0, beside the 1D disc of the same problem at the same time
+(`sphcore.viscous1d`: the run's disc, nu and zero-torque edges at its boundaries), and the mass
+each has lost from inside r (M(<r, t) - M_0(<r), in units of the initial disc mass). Where the
+particle disc keeps more of Sigma_0 at the edge than the 1D disc, its edge holds back the flow
+that its viscosity drives; where it keeps less with nu = 0 (the 1D disc then keeps Sigma_0),
+the edge drains on its own.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sphcore import viscous1d  # noqa: E402
+
+
+def profile(path, r_max, dr, n_cells=1600):
+    """(header line, rows (r, Sigma/Sigma_0 particles, 1D, lost from inside r particles, 1D))."""
+    import xarray as xr
+    from sphcore.simulation import Simulation
+    with xr.open_dataset(path) as ds:
+        ds.load()
+    sim = Simulation.from_dataset(ds, log=lambda msg: None)
+    problem = viscous1d.problem_from_config(sim.cfg)
+    sol = viscous1d.solve(problem, [sim.t], n_cells=n_cells)
+    g, b = sim.gas, sim.bodies
+    x, y, m = g.own("x", "y", "m")
+    r = np.hypot(x - b.x[0], y - b.y[0])
+    d = sim.cfg["disc"]
+    edges = np.arange(d["r_in"], r_max + 0.5 * dr, dr)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    m0 = sim.mass_initial
+    mass = np.histogram(r, edges, weights=m)[0]
+    sigma0 = problem.sigma0(mid)
+    cell_mass = sol.sigma[-1] * np.pi * (sol.r_edges[1:] ** 2 - sol.r_edges[:-1] ** 2)
+    inside_1d = np.array([cell_mass[sol.r_edges[1:] <= e + 1e-12].sum() for e in edges[1:]]) / sol.mass0
+    inside_0 = np.cumsum(sigma0 * area) / m0
+    rows = np.column_stack([mid, mass / area / sigma0, np.interp(mid, sol.r, sol.sigma[-1]) / sigma0,
+                            inside_0 - np.cumsum(mass) / m0, inside_0 - inside_1d])
+    head = (f"{Path(path).name}: t = {sim.t / sim.params.output.time_unit:.2f} orbits, "
+            f"nu = {sim.cfg['viscosity']['nu']:g} cm^2/s, inner edge {d['inner_edge']}; lost through r_in: "
+            f"particles {sim.ledger.lost_inner / m0:.5f}, 1D {sol.mass_in[-1] / sol.mass0:.5f}")
+    return head, rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("restart", nargs="+")
+    ap.add_argument("--r-max", type=float, default=2.5, help="outer end of the table [AU]")
+    ap.add_argument("--dr", type=float, default=0.1, help="bin width [AU]")
+    args = ap.parse_args(argv)
+    for path in args.restart:
+        head, rows = profile(path, args.r_max, args.dr)
+        print(head)
+        print("| r [AU] | Sigma/Sigma_0 particles | 1D | lost from inside r, particles | 1D |")
+        print("|---|---|---|---|---|")
+        for r, sp, s1, lp, l1 in rows:
+            print(f"| {r:.2f} | {sp:.3f} | {s1:.3f} | {lp:.5f} | {l1:.5f} |")
+        print()
+
+
+if __name__ == "__main__":
+    main()
