@@ -28,6 +28,8 @@ from ..analytic import equilibrium_v_phi
 
 INNER, OUTER = 1, 2   # gas.buffer of a held particle beyond the inner and the outer edge (0: the disc's own)
 SCALE_FLOOR = 1e-3    # least scale of a following annulus (an emptied edge window: Sigma 1e-3 Sigma_0, not 0)
+GATE_SIGMAS = 3.0     # a conveyor annulus moves where its edge's mean flow out of the disc exceeds this many
+                      # standard errors of the mean (`edge_flow`): 0.13 % of the samples of noise alone
 
 
 def set_orbits(gas, bodies, t, m_star, h_over_r, slope):
@@ -193,8 +195,11 @@ def stress_weights(gas, edges, out):
 # ---------------------------------------------------------------- the conveyor edge
 def edge_flow(gas, bodies, edges):
     """(v_in, v_out): the mass-weighted mean radial velocity of the disc's own particles in each
-    edge annulus, with the ramp weights of `edge_masses`, clipped to the direction out of the
-    disc (v_in <= 0, v_out >= 0): the speed at which a conveyor annulus moves."""
+    edge annulus, with the ramp weights of `edge_masses`, where it points out of the disc by more
+    than GATE_SIGMAS standard errors of that mean (sum w^2 (v - mean)^2 / (sum w)^2), else 0: the
+    speed at which a conveyor annulus moves. The gate keeps the particle noise from moving it: a
+    clipped mean of noise alone is not 0 but about 0.4 of its standard error (a nu = 0 disc's
+    annulus crept in by 0.012 AU in 10 orbits, and the edge's gas followed it out of the disc)."""
     own = gas.buffer == 0
     dx, dy = gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0]
     r = np.hypot(dx, dy)
@@ -202,9 +207,16 @@ def edge_flow(gas, bodies, edges):
     m = gas.m[own]
     w_in = m * np.clip(1.0 - (r - edges.r_in) / edges.window_in, 0.0, 1.0) * (r >= edges.r_in)
     w_out = m * np.clip(1.0 - (edges.r_out - r) / edges.window_out, 0.0, 1.0) * (r <= edges.r_out)
-    v_in = float(np.dot(w_in, v_r) / w_in.sum()) if w_in.sum() > 0.0 else 0.0
-    v_out = float(np.dot(w_out, v_r) / w_out.sum()) if w_out.sum() > 0.0 else 0.0
-    return min(v_in, 0.0), max(v_out, 0.0)
+    flows = []
+    for w, sign in ((w_in, -1.0), (w_out, 1.0)):
+        total = w.sum()
+        if total <= 0.0:
+            flows.append(0.0)
+            continue
+        mean = float(np.dot(w, v_r) / total)
+        error = math.sqrt(float(np.dot(w * w, (v_r - mean) ** 2))) / total
+        flows.append(mean if sign * mean > GATE_SIGMAS * error else 0.0)
+    return tuple(flows)
 
 
 def convey(gas, bodies, edges, t, dt, m_star, h_over_r):
