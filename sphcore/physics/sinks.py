@@ -60,7 +60,8 @@ def remove_particles(params, gas, bodies, derivs, ledger, t, ws, vel=None, on_re
     evaluation's results, whose per-particle arrays are compacted with the particles (the next
     timestep reads them with gas.h, gas.ax, gas.ay). on_removal: callables f(code), called
     with the removal code of every particle (0 kept, 1 inner boundary, 2 outer, 2 + k accreted
-    by planet k, DROPPED a conveyor's held particle past its far side) before anything is changed."""
+    by planet k, DROPPED a conveyor's held particle past its far side) before anything is
+    removed (the crossers of a conveyor edge have joined its annulus by then: code 0, held)."""
     n = gas.n
     vx_now, vy_now = vel if vel is not None else (gas.vx, gas.vy)
     code = ws.array("removal_code", n, dtype=np.uint8)
