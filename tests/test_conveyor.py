@@ -19,9 +19,10 @@ def _config(edge="conveyor", individual=True, **output):
 
 def test_a_conveyor_run_keeps_its_budget_moves_its_annuli_and_restarts_exactly():
     """An MFM disc of 2,500 particles on 1-4 AU at 30 times the paper's nu (so that the edges'
-    flow is fast enough to show in 60 steps: measured, the inner annulus moves in at 0.008 AU
-    per code time unit and 10 % of the inner annulus is gas that joined it by 2 orbits of
-    2 AU): the held annuli move out of the disc only (b_vr <= 0 inside, >= 0 outside), gas that
+    flow is fast enough to show in 80 steps: measured, by 2 orbits of 2 AU the inner annulus
+    moves in at 0.006 AU per code time unit, clear of its 3-sigma gate, and 155 of its 278
+    particles are gas that joined it): the held annuli move out of the disc only (b_vr <= 0
+    inside, >= 0 outside), gas that
     crossed an edge is held (ids that were disc particles at the start are in the annuli), the
     annuli's particles past their far sides are gone, the disc's mass + what left through its
     edges is the initial mass to round-off, and a resumed run equals the uninterrupted one bit
