@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from sphcore.physics import buffers
+from test_restart import assert_resumes_bitwise
 
 
 def _config(edge="conveyor", individual=True, **output):
@@ -43,13 +44,7 @@ def test_a_conveyor_run_keeps_its_budget_moves_its_annuli_and_restarts_exactly()
     lost = a.ledger.lost_inner + a.ledger.lost_outer
     assert a.ledger.lost_inner > 0.0
     assert g.disc_mass() + lost == pytest.approx(a.mass_initial, rel=1e-13)
-    b = Simulation.from_dataset(a.to_dataset(), log=lambda m: None)
-    for _ in range(3):
-        a.step()
-        b.step()
-    assert a.t == b.t and a.gas.n == b.gas.n
-    for key, value in a.gas.arrays():
-        assert np.array_equal(value, getattr(b.gas, key)), key
+    assert_resumes_bitwise(a)
 
 
 def test_a_still_annulus_is_where_its_orbit_is():

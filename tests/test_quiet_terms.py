@@ -18,6 +18,7 @@ from sphcore.sph import corrections, kernels, leafpass, passes, reference
 from sphcore.sph.neighbours import morton_order, neighbour_list
 
 from test_leafpass import _particles   # a Keplerian disc of 3000 particles with h varying 2x
+from test_restart import assert_resumes_bitwise
 
 OFF = ViscositySwitches(shear=False, bulk=False, bulk_f=0.5, xsph=False, xsph_x=0.0, mg=False, mg_alpha=0.0,
                         mg_beta=0.0, pairwise=False, rav=False, rav_alpha=1.0, rav_beta=2.0, rav_limiter=1,
@@ -191,13 +192,7 @@ def test_quiet_scheme_restarts_exactly(individual):
     a = Simulation.from_config(validate(user), log=lambda m: None)
     for _ in range(2):
         a.step()
-    b = Simulation.from_dataset(a.to_dataset(), log=lambda m: None)   # before a moves on (the dataset shares a's arrays)
-    for _ in range(3):
-        a.step()
-        b.step()
-    assert a.t == b.t and a.gas.n == b.gas.n
-    for key, value in a.gas.arrays():
-        assert np.array_equal(value, getattr(b.gas, key)), key
+    b = assert_resumes_bitwise(a)
     assert np.array_equal(a.damping_table[1], b.damping_table[1])
 
 

@@ -76,6 +76,19 @@ def assert_same_state(a, b):
         assert np.array_equal(value, getattr(b.bodies, key)), key
 
 
+def assert_resumes_bitwise(a, steps=3):
+    """A run resumed from `a`'s restart dataset now (before a moves on: the dataset shares a's
+    arrays) and `a` itself reach the same time and state, bit for bit, after `steps` more steps
+    each; returns the resumed run."""
+    b = Simulation.from_dataset(a.to_dataset(), **QUIET)
+    for _ in range(steps):
+        a.step()
+        b.step()
+    assert a.t == b.t and a.gas.n == b.gas.n
+    assert_same_state(a, b)
+    return b
+
+
 def run_to(user, until, out_dir):
     sim = Simulation.from_config(validate(user), **QUIET)
     path = sim.run(until, str(out_dir))

@@ -7,6 +7,7 @@ import pytest
 
 from sphcore.physics import splitting
 from sphcore.state import Gas
+from test_restart import assert_resumes_bitwise
 
 
 def _ring_gas(n=4000, seed=3):
@@ -111,13 +112,8 @@ def test_a_splitting_run_closes_its_budget_and_restarts_exactly(individual):
     for _ in range(3):
         a.step()
     assert a.counters.split > 0.2 * n0
-    b = Simulation.from_dataset(a.to_dataset(), log=lambda m: None)
-    for _ in range(3):
-        a.step()
-        b.step()
-    assert a.t == b.t and a.gas.n == b.gas.n and a.next_pid == b.next_pid
-    for key, value in a.gas.arrays():
-        assert np.array_equal(value, getattr(b.gas, key)), key
+    b = assert_resumes_bitwise(a)
+    assert a.next_pid == b.next_pid
     g = a.gas
     lost = a.ledger.lost_inner + a.ledger.lost_outer
     assert g.disc_mass() + lost == pytest.approx(a.mass_initial, rel=1e-13)

@@ -144,12 +144,21 @@ def edge_masses(gas, bodies, edges):
     (M_out likewise from r_out inwards), w the held annulus's width (`params.Edges.window_in`):
     the mass the held annulus's neighbours carry. The ramp makes a particle's weight change
     smoothly as it moves, so a lattice ring crossing the window's far side adds no jump."""
-    own = gas.buffer == 0
-    r = np.hypot(gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0])
+    own, _, _, _, w_in, w_out = edge_windows(gas, bodies, edges)
     m = gas.m[own]
+    return float(np.dot(m, w_in)), float(np.dot(m, w_out))
+
+
+def edge_windows(gas, bodies, edges):
+    """(own, dx, dy, r, w_in, w_out): the mask of the disc's own particles, their offsets and
+    distance from the star, and each one's ramp weight in the inner and the outer edge window
+    (`edge_masses`)."""
+    own = gas.buffer == 0
+    dx, dy = gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0]
+    r = np.hypot(dx, dy)
     w_in = np.clip(1.0 - (r - edges.r_in) / edges.window_in, 0.0, 1.0) * (r >= edges.r_in)
     w_out = np.clip(1.0 - (edges.r_out - r) / edges.window_out, 0.0, 1.0) * (r <= edges.r_out)
-    return float(np.dot(m, w_in)), float(np.dot(m, w_out))
+    return own, dx, dy, r, w_in, w_out
 
 
 def follow(gas, bodies, edges, reference, ledger=None):
@@ -200,15 +209,11 @@ def edge_flow(gas, bodies, edges):
     speed at which a conveyor annulus moves. The gate keeps the particle noise from moving it: a
     clipped mean of noise alone is not 0 but about 0.4 of its standard error (a nu = 0 disc's
     annulus crept in by 0.012 AU in 10 orbits, and the edge's gas followed it out of the disc)."""
-    own = gas.buffer == 0
-    dx, dy = gas.x[own] - bodies.x[0], gas.y[own] - bodies.y[0]
-    r = np.hypot(dx, dy)
+    own, dx, dy, r, ramp_in, ramp_out = edge_windows(gas, bodies, edges)
     v_r = ((gas.vx[own] - bodies.vx[0]) * dx + (gas.vy[own] - bodies.vy[0]) * dy) / r
     m = gas.m[own]
-    w_in = m * np.clip(1.0 - (r - edges.r_in) / edges.window_in, 0.0, 1.0) * (r >= edges.r_in)
-    w_out = m * np.clip(1.0 - (edges.r_out - r) / edges.window_out, 0.0, 1.0) * (r <= edges.r_out)
     flows = []
-    for w, sign in ((w_in, -1.0), (w_out, 1.0)):
+    for w, sign in ((m * ramp_in, -1.0), (m * ramp_out, 1.0)):
         total = w.sum()
         if total <= 0.0:
             flows.append(0.0)
@@ -252,19 +257,19 @@ def join(gas, bodies, edges, code, t, m_star, h_over_r):
     of the disc) until the next `convey` sets the annulus's. Their code is cleared (they stay);
     returns the mass that joined each annulus (m_in, m_out), which has left the disc."""
     masses = []
-    dx, dy = gas.x - bodies.x[0], gas.y - bodies.y[0]
     for value, on, sign in ((1, edges.conveyor_in, -1.0), (2, edges.conveyor_out, 1.0)):
         rows = np.flatnonzero(code == value) if on else np.empty(0, dtype=np.int64)
         if rows.size == 0:
             masses.append(0.0)
             continue
-        r0 = np.hypot(dx[rows], dy[rows])
-        v_r = ((gas.vx[rows] - bodies.vx[0]) * dx[rows] + (gas.vy[rows] - bodies.vy[0]) * dy[rows]) / r0
+        dx, dy = gas.x[rows] - bodies.x[0], gas.y[rows] - bodies.y[0]   # the crossers only (every substep)
+        r0 = np.hypot(dx, dy)
+        v_r = ((gas.vx[rows] - bodies.vx[0]) * dx + (gas.vy[rows] - bodies.vy[0]) * dy) / r0
         omega = equilibrium_v_phi(r0, m_star, h_over_r, -float(edges.slope), True) / r0
         gas.buffer[rows] = INNER if value == 1 else OUTER
         gas.b_r[rows] = r0
         gas.b_omega[rows] = omega
-        gas.b_phase[rows] = np.arctan2(dy[rows], dx[rows]) - omega * t
+        gas.b_phase[rows] = np.arctan2(dy, dx) - omega * t
         gas.b_sigma[rows] = gas.sigma[rows]
         gas.b_vr[rows] = np.maximum(sign * v_r, 0.0) * sign
         code[rows] = 0
