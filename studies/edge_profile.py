@@ -11,7 +11,8 @@ to --r-max, as Sigma / Sigma_0, beside the 1D disc of the same problem at the sa
 each has lost from inside r (M(<r, t) - M_0(<r), in units of the initial disc mass). Where the
 particle disc keeps more of Sigma_0 at the edge than the 1D disc, its edge holds back the flow
 that its viscosity drives; where it keeps less with nu = 0 (the 1D disc then keeps Sigma_0),
-the edge drains on its own.
+the edge drains on its own. Below each table: the rms of Sigma_particles / Sigma_1D - 1 over
+the bins from r_in + 0.3 AU to --r-max (the disc's rings away from the edge itself).
 """
 from __future__ import annotations
 
@@ -25,6 +26,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sphcore import viscous1d  # noqa: E402
+
+
+RING_FROM = 0.3   # AU beyond r_in where ring_rms starts: the edge's own deficit is left out
+
+
+def ring_rms(rows, dr):
+    """rms of Sigma_particles / Sigma_1D - 1 over the rows at r >= r_in + RING_FROM."""
+    far = rows[:, 0] - 0.5 * dr >= rows[0, 0] - 0.5 * dr + RING_FROM - 1e-9
+    return float(np.sqrt(np.mean((rows[far, 1] / rows[far, 2] - 1.0) ** 2)))
 
 
 def profile(path, r_max, dr, n_cells=1600):
@@ -70,6 +80,8 @@ def main(argv=None):
         print("|---|---|---|---|---|")
         for r, sp, s1, lp, l1 in rows:
             print(f"| {r:.2f} | {sp:.3f} | {s1:.3f} | {lp:.5f} | {l1:.5f} |")
+        print(f"rms of Sigma / Sigma_1D - 1 beyond {rows[0, 0] - 0.5 * args.dr + RING_FROM:.2f} AU: "
+              f"{ring_rms(rows, args.dr):.3f}")
         print()
 
 

@@ -170,8 +170,13 @@ def measure(sim, t_orbits, r_grid, grid):
 
 
 def _warm(neighbours, variant):
+    """Compile the kernels on a 600-particle disc of the run's options. A graded mass law
+    (disc.max_h_over_H) cannot be met by 600 particles; it changes the masses, not what is
+    compiled, so the small disc has equal masses."""
     from sphcore.simulation import Simulation
-    sim = Simulation.from_config(config(600, min(neighbours, 30), 1, variant), log=lambda m: None)
+    small = json.loads(json.dumps(variant))
+    small.get("disc", {}).pop("max_h_over_H", None)
+    sim = Simulation.from_config(config(600, min(neighbours, 30), 1, small), log=lambda m: None)
     for _ in range(2):
         sim.step()
 
