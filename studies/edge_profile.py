@@ -2,7 +2,7 @@
 
 Docs: docs/stability.md, "The conveyor edge".
 
-    python studies/edge_profile.py RESTART.nc [RESTART2.nc ...] [--r-max 2.5] [--dr 0.1]
+    python studies/edge_profile.py RESTART.nc [RESTART2.nc ...] [--r-max 2.5] [--dr 0.1] [--plot FILE.png]
 
 For each restart file (`quiet_disc.py --checkpoint DIR`, or a run's own), the azimuthal mass
 of the disc's own particles (the held annuli left out) in radial bins of --dr from disc.r_in
@@ -12,7 +12,8 @@ each has lost from inside r (M(<r, t) - M_0(<r), in units of the initial disc ma
 particle disc keeps more of Sigma_0 at the edge than the 1D disc, its edge holds back the flow
 that its viscosity drives; where it keeps less with nu = 0 (the 1D disc then keeps Sigma_0),
 the edge drains on its own. Below each table: the rms of Sigma_particles / Sigma_1D - 1 over
-the bins from r_in + 0.3 AU to --r-max (the disc's rings away from the edge itself).
+the bins from r_in + 0.3 AU to --r-max (the disc's rings away from the edge itself). --plot
+draws every file's Sigma / Sigma_0 (solid) and its 1D disc's (dashed) against r.
 """
 from __future__ import annotations
 
@@ -64,7 +65,28 @@ def profile(path, r_max, dr, n_cells=1600):
     head = (f"{Path(path).name}: t = {sim.t / sim.params.output.time_unit:.2f} orbits, "
             f"nu = {sim.cfg['viscosity']['nu']:g} cm^2/s, inner edge {d['inner_edge']}; lost through r_in: "
             f"particles {sim.ledger.lost_inner / m0:.5f}, 1D {sol.mass_in[-1] / sol.mass0:.5f}")
-    return head, rows
+    label = f"nu {sim.cfg['viscosity']['nu']:g} cm^2/s, {sim.t / sim.params.output.time_unit:.0f} orbits"
+    return head, rows, label
+
+
+def plot(curves, path):
+    """Sigma / Sigma_0 of the particles (solid) and of the 1D disc (dashed) against r, one colour
+    per restart file."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for k, (label, rows) in enumerate(curves):
+        colour = f"C{k % 10}"
+        ax.plot(rows[:, 0], rows[:, 1], "-", color=colour, label=label)
+        ax.plot(rows[:, 0], rows[:, 2], "--", color=colour, lw=0.8)
+    ax.axhline(1.0, color="0.6", lw=0.5)
+    ax.set_xlabel("r [AU]")
+    ax.set_ylabel(r"$\Sigma / \Sigma_0$ (dashed: the 1D disc)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
 
 
 def main(argv=None):
@@ -72,9 +94,12 @@ def main(argv=None):
     ap.add_argument("restart", nargs="+")
     ap.add_argument("--r-max", type=float, default=2.5, help="outer end of the table [AU]")
     ap.add_argument("--dr", type=float, default=0.1, help="bin width [AU]")
+    ap.add_argument("--plot", default=None, help="a PNG of the profiles")
     args = ap.parse_args(argv)
+    curves = []
     for path in args.restart:
-        head, rows = profile(path, args.r_max, args.dr)
+        head, rows, label = profile(path, args.r_max, args.dr)
+        curves.append((label, rows))
         print(head)
         print("| r [AU] | Sigma/Sigma_0 particles | 1D | lost from inside r, particles | 1D |")
         print("|---|---|---|---|---|")
@@ -83,6 +108,9 @@ def main(argv=None):
         print(f"rms of Sigma / Sigma_1D - 1 beyond {rows[0, 0] - 0.5 * args.dr + RING_FROM:.2f} AU: "
               f"{ring_rms(rows, args.dr):.3f}")
         print()
+    if args.plot:
+        plot(curves, args.plot)
+        print(f"plot: {args.plot}")
 
 
 if __name__ == "__main__":
