@@ -20,6 +20,8 @@ share of CPU and of particles on each rung; the share of CPU by radius (held ann
   no_rav       without the reconstructed-jump viscosity (viscosity.rav false)
   paper        the paper's scheme (scheme: paper)
   mfm          the meshless finite-mass scheme (scheme: mfm), the `figures` gap group's
+  mfm_graded   mfm on the graded disc with the conveyor inner edge (disc.max_h_over_H 0.6,
+               keplerian zone targets, disc.inner_edge conveyor); give it its own --n (88000)
 
 One process; the variants run one after the other (compare their CPU with the machine's load
 in mind; the shares within a run do not depend on it). Recorded in docs/performance.md ("Where
@@ -37,7 +39,9 @@ sys.path.insert(0, str(ROOT / "studies"))
 
 VARIANTS = {"default": {}, "no_held": {"disc": {"buffer": 0.0}},
             "no_damping": {"disc": {"damping_in": 0.0, "damping_out": 0.0}},
-            "no_rav": {"viscosity": {"rav": False}}, "paper": {"scheme": "paper"}, "mfm": {"scheme": "mfm"}}
+            "no_rav": {"viscosity": {"rav": False}}, "paper": {"scheme": "paper"}, "mfm": {"scheme": "mfm"},
+            "mfm_graded": {"scheme": "mfm", "disc": {"max_h_over_H": 0.6, "damping_interpolation": "keplerian",
+                                                     "inner_edge": "conveyor"}}}
 RADII = (1.0, 2.0, 3.0, 4.5, 6.0, 7.5, 10.0)   # AU: the bins of the CPU-by-radius table
 
 
