@@ -33,9 +33,11 @@ RING_FROM = 0.3   # AU beyond r_in where ring_rms starts: the edge's own deficit
 
 
 def ring_rms(rows, dr):
-    """rms of Sigma_particles / Sigma_1D - 1 over the rows at r >= r_in + RING_FROM."""
-    far = rows[:, 0] - 0.5 * dr >= rows[0, 0] - 0.5 * dr + RING_FROM - 1e-9
-    return float(np.sqrt(np.mean((rows[far, 1] / rows[far, 2] - 1.0) ** 2)))
+    """(r_from, rms): r_from = r_in + RING_FROM, and the rms of Sigma_particles / Sigma_1D - 1
+    over the bins (of width dr, centres rows[:, 0]) whose inner edge is at r_from or beyond."""
+    r_from = rows[0, 0] - 0.5 * dr + RING_FROM
+    far = rows[:, 0] - 0.5 * dr >= r_from - 1e-9
+    return r_from, float(np.sqrt(np.mean((rows[far, 1] / rows[far, 2] - 1.0) ** 2)))
 
 
 def profile(path, r_max, dr, n_cells=1600):
@@ -62,10 +64,10 @@ def profile(path, r_max, dr, n_cells=1600):
     inside_0 = np.cumsum(sigma0 * area) / m0
     rows = np.column_stack([mid, mass / area / sigma0, np.interp(mid, sol.r, sol.sigma[-1]) / sigma0,
                             inside_0 - np.cumsum(mass) / m0, inside_0 - inside_1d])
-    head = (f"{Path(path).name}: t = {sim.t / sim.params.output.time_unit:.2f} orbits, "
-            f"nu = {sim.cfg['viscosity']['nu']:g} cm^2/s, inner edge {d['inner_edge']}; lost through r_in: "
-            f"particles {sim.ledger.lost_inner / m0:.5f}, 1D {sol.mass_in[-1] / sol.mass0:.5f}")
-    label = f"nu {sim.cfg['viscosity']['nu']:g} cm^2/s, {sim.t / sim.params.output.time_unit:.0f} orbits"
+    orbits, nu = sim.t / sim.params.output.time_unit, sim.cfg["viscosity"]["nu"]
+    head = (f"{Path(path).name}: t = {orbits:.2f} orbits, nu = {nu:g} cm^2/s, inner edge {d['inner_edge']}; "
+            f"lost through r_in: particles {sim.ledger.lost_inner / m0:.5f}, 1D {sol.mass_in[-1] / sol.mass0:.5f}")
+    label = f"nu {nu:g} cm^2/s, {orbits:.0f} orbits"
     return head, rows, label
 
 
@@ -105,8 +107,8 @@ def main(argv=None):
         print("|---|---|---|---|---|")
         for r, sp, s1, lp, l1 in rows:
             print(f"| {r:.2f} | {sp:.3f} | {s1:.3f} | {lp:.5f} | {l1:.5f} |")
-        print(f"rms of Sigma / Sigma_1D - 1 beyond {rows[0, 0] - 0.5 * args.dr + RING_FROM:.2f} AU: "
-              f"{ring_rms(rows, args.dr):.3f}")
+        r_from, rms = ring_rms(rows, args.dr)
+        print(f"rms of Sigma / Sigma_1D - 1 beyond {r_from:.2f} AU: {rms:.3f}")
         print()
     if args.plot:
         plot(curves, args.plot)

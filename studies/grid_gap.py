@@ -39,6 +39,7 @@ the runs PROFILE_RUNS when present).
 (its CPU time is added to the saved run's).
 """
 import argparse
+import copy
 import fcntl
 import json
 import os
@@ -174,7 +175,7 @@ def _warm(neighbours, variant):
     (disc.max_h_over_H) cannot be met by 600 particles; it changes the masses, not what is
     compiled, so the small disc has equal masses."""
     from sphcore.simulation import Simulation
-    small = json.loads(json.dumps(variant))
+    small = copy.deepcopy(variant)
     small.get("disc", {}).pop("max_h_over_H", None)
     sim = Simulation.from_config(config(600, min(neighbours, 30), 1, small), log=lambda m: None)
     for _ in range(2):
