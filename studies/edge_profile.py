@@ -12,7 +12,8 @@ each has lost from inside r (M(<r, t) - M_0(<r), in units of the initial disc ma
 particle disc keeps more of Sigma_0 at the edge than the 1D disc, its edge holds back the flow
 that its viscosity drives; where it keeps less with nu = 0 (the 1D disc then keeps Sigma_0),
 the edge drains on its own. Below each table: the rms of Sigma_particles / Sigma_1D - 1 over
-the bins from r_in + 0.3 AU to --r-max (the disc's rings away from the edge itself). --plot
+the bins from r_in + 0.3 AU to --r-max (the disc's rings away from the edge itself); the last
+column, the mass-weighted v_phi / v_K - 1, shows whether a ring is in pressure balance. --plot
 draws every file's Sigma / Sigma_0 (solid) and its 1D disc's (dashed) against r.
 """
 from __future__ import annotations
@@ -41,7 +42,8 @@ def ring_rms(rows, dr):
 
 
 def profile(path, r_max, dr, n_cells=1600):
-    """(header line, rows (r, Sigma/Sigma_0 particles, 1D, lost from inside r particles, 1D))."""
+    """(header line, rows (r, Sigma/Sigma_0 particles, 1D, lost from inside r particles, 1D,
+    the particles' mass-weighted v_phi / v_K - 1 about the star), label)."""
     import xarray as xr
     from sphcore.simulation import Simulation
     with xr.open_dataset(path) as ds:
@@ -50,20 +52,24 @@ def profile(path, r_max, dr, n_cells=1600):
     problem = viscous1d.problem_from_config(sim.cfg)
     sol = viscous1d.solve(problem, [sim.t], n_cells=n_cells)
     g, b = sim.gas, sim.bodies
-    x, y, m = g.own("x", "y", "m")
-    r = np.hypot(x - b.x[0], y - b.y[0])
+    x, y, vx, vy, m = g.own("x", "y", "vx", "vy", "m")
+    dx, dy = x - b.x[0], y - b.y[0]
+    r = np.hypot(dx, dy)
+    v_phi = (dx * (vy - b.vy[0]) - dy * (vx - b.vx[0])) / r
     d = sim.cfg["disc"]
     edges = np.arange(d["r_in"], r_max + 0.5 * dr, dr)
     mid = 0.5 * (edges[1:] + edges[:-1])
     area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     m0 = sim.mass_initial
     mass = np.histogram(r, edges, weights=m)[0]
+    l_mass = np.histogram(r, edges, weights=m * v_phi / np.sqrt(sim.params.m_star / r))[0]
     sigma0 = problem.sigma0(mid)
     cell_mass = sol.sigma[-1] * np.pi * (sol.r_edges[1:] ** 2 - sol.r_edges[:-1] ** 2)
     inside_1d = np.array([cell_mass[sol.r_edges[1:] <= e + 1e-12].sum() for e in edges[1:]]) / sol.mass0
     inside_0 = np.cumsum(sigma0 * area) / m0
     rows = np.column_stack([mid, mass / area / sigma0, np.interp(mid, sol.r, sol.sigma[-1]) / sigma0,
-                            inside_0 - np.cumsum(mass) / m0, inside_0 - inside_1d])
+                            inside_0 - np.cumsum(mass) / m0, inside_0 - inside_1d,
+                            l_mass / np.where(mass > 0.0, mass, np.nan) - 1.0])
     orbits, nu = sim.t / sim.params.output.time_unit, sim.cfg["viscosity"]["nu"]
     head = (f"{Path(path).name}: t = {orbits:.2f} orbits, nu = {nu:g} cm^2/s, inner edge {d['inner_edge']}; "
             f"lost through r_in: particles {sim.ledger.lost_inner / m0:.5f}, 1D {sol.mass_in[-1] / sol.mass0:.5f}")
@@ -103,10 +109,10 @@ def main(argv=None):
         head, rows, label = profile(path, args.r_max, args.dr)
         curves.append((label, rows))
         print(head)
-        print("| r [AU] | Sigma/Sigma_0 particles | 1D | lost from inside r, particles | 1D |")
-        print("|---|---|---|---|---|")
-        for r, sp, s1, lp, l1 in rows:
-            print(f"| {r:.2f} | {sp:.3f} | {s1:.3f} | {lp:.5f} | {l1:.5f} |")
+        print("| r [AU] | Sigma/Sigma_0 particles | 1D | lost from inside r, particles | 1D | v_phi/v_K - 1, particles |")
+        print("|---|---|---|---|---|---|")
+        for r, sp, s1, lp, l1, dv in rows:
+            print(f"| {r:.2f} | {sp:.3f} | {s1:.3f} | {lp:.5f} | {l1:.5f} | {dv:+.5f} |")
         r_from, rms = ring_rms(rows, args.dr)
         print(f"rms of Sigma / Sigma_1D - 1 beyond {r_from:.2f} AU: {rms:.3f}")
         print()
